@@ -1,0 +1,3 @@
+description: fixed weight gamma = 0.5 (thesis Chapter 6 set)
+type: fixed
+gamma: 0.5

@@ -1,0 +1,1 @@
+"""flexbase: evaluate."""

@@ -1,0 +1,277 @@
+"""``FlexBase-v0``: choose the composite weight γ of a redundancy law online."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import observation as O
+from .config import (
+    EnvConfig,
+    ManeuverConfig,
+    ModelConfig,
+    RandomManeuverConfig,
+    load_env_config,
+    load_model_config,
+)
+from .maneuver import load_random_config, resolve_maneuver
+from .model import FlexBaseModel
+from .params import D_BNORM, D_EF, D_ERR, D_GAMMA, D_SIGMA, D_TAU, D_THDD, D_U, N_DIAG, P_LAW
+from .simulator import NON_FINITE, OK, STATUS_NAMES, episode_params, reset_diagnostics, run_episode
+from .simulator import fill_observation, step as _step
+from .task import Reward
+
+_BASELINE_CACHE: dict[bytes, float] = {}
+_BASELINE_CACHE_MAX = 512
+
+
+class FlexBaseEnv(gym.Env):
+    """A 3-link redundant space robot on a flexible two-joint base (the SRMS), after the thesis'
+    test model (§5). The end-effector follows a commanded point-to-point maneuver (eq. 126) in the
+    robot-base frame {X0}; the robot's one degree of redundancy is resolved *inside* the env by a
+    redundancy law of Table III that blends base-energy dissipation with robot-speed
+    stabilisation through the weight γ. The agent chooses γ at every sampling period.
+
+    ## Action Space
+
+    | Num | Action                         | Min | Max |
+    |-----|--------------------------------|-----|-----|
+    | 0   | γ, weight of u_SRM in eq. (100) | 0   | 1   |
+
+    ``Box(0, 1, (1,), float32)``. Values outside [0, 1] are clipped to it; a non-finite action
+    raises ``ValueError``. γ = 1: every law reduces to the joint-speed-minimising u_SRM (eq. 104);
+    γ → 0: pure base-vibration control (GPM → baseline, MM-family → feedback linearisation).
+
+    ## Observation Space
+
+    ``Box(-inf, inf, (19,), float32)``; every entry is finite (clipped to ±1e6).
+
+    | Num   | Observation                                           | Unit   |
+    |-------|-------------------------------------------------------|--------|
+    | 0-2   | robot joint speeds relative to the limit θ̇_i/θ̇_max     | –      |
+    | 3-5   | robot joint speeds θ̇_i                                | rad/s  |
+    | 6-7   | base deflection p = q_b − q_b,nominal                  | rad    |
+    | 8-9   | base deflection rate ṗ                                 | rad/s  |
+    | 10    | base energy E_f / mean E_f of the baseline run          | –      |
+    | 11-12 | current commanded end-effector acceleration in {X0}     | m/s²   |
+    | 13    | ‖B‖, control influence of the redundancy on the base    | kg·m²  |
+    | 14    | smallest singular value of J                            | m      |
+    | 15-17 | robot joint angles θ_i                                  | rad    |
+    | 18    | γ applied at the previous step (0 after reset)          | –      |
+
+    The observation never contains the future of the maneuver (the operator assumption).
+
+    ## Rewards
+
+    r = −w_E E_f/Ē_f,base − w_θ Σ_i max(0, |θ̇_i|/θ̇_max − 1)² at every step, where Ē_f,base is the
+    time-mean base energy of the baseline law (u = 0) on the same maneuver (computed at reset,
+    cached). On an instability termination −w_term·(remaining steps) is added, so that ending
+    an episode early never pays. Defaults w_E = 1, w_θ = 10, w_term = 5 (``reward`` in the
+    config). ``info`` carries every term (``reward_energy``, ``reward_speed``,
+    ``reward_termination``).
+
+    ## Starting State
+
+    Base at its nominal angles and at rest, robot at rest in its initial configuration
+    (``robot_initial_deg`` of the model, or of the maneuver). The physics is deterministic;
+    ``seed`` drives the random-maneuver generator only.
+
+    ## Episode End
+
+    - Termination (``info["termination_reason"]``): ``"joint_speed_limit"`` (a robot joint speed
+      beyond ``hard_speed_limit_deg_s``, default 360 °/s), ``"singular_jacobian"`` (σ_min(J) below
+      ``sigma_min_tol``), ``"non_finite"`` (the state is restored to the last finite one).
+    - Truncation: at the end of the settling period, t = ``duration_factor``·T_m (default 2·T_m,
+      i.e. 600 steps for T, 700 for Y at Δt = 0.01 s). The episode length depends on the maneuver,
+      so the limit is the env's own rather than a registry ``TimeLimit``.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``maneuver`` | ``"T"`` | ``"T"``, ``"Y"``, ``"random"``, a mapping or ``ManeuverConfig`` |
+    | ``law`` | ``"rw_de"`` | ``baseline``, ``gpm``, ``mm1``, ``rpa_de``, ``rw_de`` |
+    | ``weighting`` | ``"W1"`` | ``W1`` = M_θθ(θ), ``W2`` = M_θθ(θ0), ``W3`` (eq. 121) |
+    | ``model`` | Table II | ``ModelConfig``, YAML path or mapping |
+    | ``config`` | ``configs/env/default.yaml`` | ``EnvConfig``, YAML path or mapping |
+    | ``random_maneuver`` | ``configs/maneuvers/random.yaml`` | ranges of the generator |
+    | ``render_mode`` | ``None`` | ``"rgb_array"`` |
+    | ``**overrides`` | | any ``EnvConfig`` key, e.g. ``dt=0.005``, ``joint_speed_limit_deg_s=90`` |
+
+    ``reset(options={"maneuver": ...})`` switches the maneuver for that episode.
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(self, maneuver: Any = "T", law: str | None = None, weighting: str | None = None,
+                 model: ModelConfig | str | Mapping | None = None,
+                 config: EnvConfig | str | Mapping | None = None,
+                 random_maneuver: RandomManeuverConfig | Mapping | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        if law is not None:
+            overrides["law"] = law
+        if weighting is not None:
+            overrides["weighting"] = weighting
+        self.config: EnvConfig = load_env_config(config, **overrides)
+        self.model_config: ModelConfig = load_model_config(model)
+        self.random_config = load_random_config(random_maneuver)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: must be None or one of {self.metadata['render_modes']}, "
+                             f"got {render_mode!r}")
+        self.render_mode = render_mode
+        self._maneuver_spec = maneuver
+        if not (isinstance(maneuver, str) and maneuver == "random"):
+            resolve_maneuver(maneuver)  # validate eagerly
+        self.reward_fn = Reward(self.config.reward)
+        self.action_space = spaces.Box(0.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (O.OBS_DIM,), np.float32)
+        self._hard_limit = float(np.deg2rad(self.config.hard_speed_limit_deg_s))
+        self._thd_limit = float(np.deg2rad(self.config.joint_speed_limit_deg_s))
+        self._models: dict[tuple, FlexBaseModel] = {}
+        self._obs = np.zeros(O.OBS_DIM, np.float32)
+        self._diag = np.zeros(N_DIAG)
+        self._x = np.zeros(10)
+        self._x_prev = np.zeros(10)
+        self.maneuver: ManeuverConfig | None = None
+        self.model: FlexBaseModel | None = None
+        self.prm: np.ndarray | None = None
+        self._k = 0
+        self._n_steps = 0
+        self._ee_trace: list[np.ndarray] = []
+        self._renderer = None
+
+    # ------------------------------------------------------------------ helpers
+    def _model_for(self, m: ManeuverConfig) -> FlexBaseModel:
+        key = (m.payload_mass, m.robot_initial_deg)
+        mdl = self._models.get(key)
+        if mdl is None:
+            if len(self._models) > 64:
+                self._models.clear()
+            mdl = FlexBaseModel(self.model_config, m.payload_mass, m.robot_initial_deg)
+            self._models[key] = mdl
+        return mdl
+
+    def baseline_mean_energy(self) -> float:
+        """Time-mean E_f of the baseline law (u = 0) on the current maneuver (cached)."""
+        prm = self.prm.copy()
+        prm[P_LAW] = 0.0  # baseline
+        key = prm.tobytes() + np.float64(self._n_steps).tobytes()
+        ref = _BASELINE_CACHE.get(key)
+        if ref is None:
+            x = self.model.reference_configuration
+            x = np.concatenate([x, np.zeros(5)])
+            hist = np.zeros((self._n_steps, N_DIAG))
+            k, st = run_episode(prm, x, self._n_steps, 0.0, np.inf, -1.0, hist)
+            ef = hist[:k, D_EF]
+            ref = float(np.mean(ef)) if st == OK and np.all(np.isfinite(ef)) else float("nan")
+            if not np.isfinite(ref) or ref <= 1e-12:
+                ref = 1e-12  # no motion (d_m = 0) or a diverging baseline: avoid dividing by 0
+            if len(_BASELINE_CACHE) >= _BASELINE_CACHE_MAX:
+                _BASELINE_CACHE.clear()
+            _BASELINE_CACHE[key] = ref
+        return ref
+
+    @property
+    def time(self) -> float:
+        """Simulated time of the current state (s)."""
+        return self._k * self.config.dt
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._x[:5].copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self._x[5:].copy()
+
+    @property
+    def n_steps(self) -> int:
+        """Steps in the current episode (settling period included)."""
+        return self._n_steps
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        spec = self._maneuver_spec
+        if options and "maneuver" in options:
+            spec = options["maneuver"]
+        x0_rel = None
+        if isinstance(spec, str) and spec == "random":
+            base = self._model_for(ManeuverConfig())
+            x0_rel = base.ee_position_relative(base.theta_initial)
+        self.maneuver = resolve_maneuver(spec, self.np_random, x0_rel, self.random_config)
+        self.model = self._model_for(self.maneuver)
+        self.prm = episode_params(self.model, self.maneuver, self.config)
+        self._n_steps = int(round(self.config.duration_factor * self.maneuver.T_m / self.config.dt))
+        self._k = 0
+        self._x[:5] = self.model.reference_configuration
+        self._x[5:] = 0.0
+        self._ef_ref = self.baseline_mean_energy()
+        reset_diagnostics(self.prm, self._x, self._diag)
+        fill_observation(self.prm, self._x, self._diag, self._ef_ref, self._obs)
+        self._ee_trace = [self.model.ee_position_inertial(self._x[:5])]
+        info = {"t": 0.0, "maneuver": self.maneuver.name, "baseline_mean_energy": self._ef_ref,
+                "base_energy": self._diag[D_EF], "q": self._x[:5].copy(), "qd": self._x[5:].copy()}
+        return self._obs.copy(), info
+
+    def step(self, action):
+        if self.prm is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (1,):
+            raise ValueError(f"action: expected shape (1,) (the weight γ), got {np.shape(action)}")
+        gamma = a[0]
+        if not np.isfinite(gamma):
+            raise ValueError(f"action: γ must be a finite number in [0, 1], got {gamma!r}")
+        gamma = min(max(float(gamma), 0.0), 1.0)
+        self._x_prev[:] = self._x
+        status = _step(self.prm, self._x, self._k, gamma, self._hard_limit,
+                       self.config.sigma_min_tol, self._diag)
+        self._k += 1
+        d = self._diag
+        if status == NON_FINITE:
+            self._x[:] = self._x_prev
+            d[D_GAMMA] = gamma
+        fill_observation(self.prm, self._x, d, self._ef_ref, self._obs)
+        terminated = status != OK
+        truncated = (not terminated) and self._k >= self._n_steps
+        r_e, r_s, r_t = self.reward_fn(d[D_EF] / self._ef_ref, self._x[7:10], self._thd_limit,
+                                       self._n_steps - self._k if terminated else 0)
+        info = {
+            "t": self._k * self.config.dt,
+            "gamma": gamma,
+            "u": d[D_U],
+            "theta_dd_cmd": d[D_THDD:D_THDD + 3].copy(),
+            "q": self._x[:5].copy(),
+            "qd": self._x[5:].copy(),
+            "tau": d[D_TAU:D_TAU + 3].copy(),
+            "base_energy": d[D_EF],
+            "tracking_error": d[D_ERR],
+            "B_norm": d[D_BNORM],
+            "sigma_min_J": d[D_SIGMA],
+            "reward_energy": r_e,
+            "reward_speed": r_s,
+            "reward_termination": r_t,
+            "termination_reason": STATUS_NAMES[status],
+        }
+        if self.render_mode is not None:
+            self._ee_trace.append(self.model.ee_position_inertial(self._x[:5]))
+        return self._obs.copy(), r_e + r_s + r_t, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .render import render_rgb
+
+        return render_rgb(self)
+
+    def close(self):
+        self._renderer = None
+

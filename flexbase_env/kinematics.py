@@ -1,0 +1,129 @@
+"""Robot kinematics in the robot-base frame {X0} (thesis App. A, a = (1.0, 0.5, 0.5) m).
+
+{X0} sits at the tip of base link 2 and turns with it, so the relative end-effector position
+x_e = Σ_i a_i e(ψ_i), ψ_i = θ1 + … + θi, depends on θ only. J = ∂x_e/∂θ (2x3),
+J̇θ̇ = −Σ_i a_i e(ψ_i) ψ̇_i², and the unit null-space vector S ∝ J_row1 × J_row2.
+Pseudo-inverses are built from the SVD of J, obtained in closed form from the 2x2
+eigen-decomposition of J Jᵀ.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .params import P_LEN
+
+_JIT = dict(cache=True, nogil=True)
+
+
+@njit(**_JIT)
+def ee_relative(prm, theta):
+    """End-effector position in {X0} (2)."""
+    x = np.zeros(2)
+    psi = 0.0
+    for i in range(3):
+        psi += theta[i]
+        a = prm[P_LEN + 2 + i]
+        x[0] += a * np.cos(psi)
+        x[1] += a * np.sin(psi)
+    return x
+
+
+@njit(**_JIT)
+def jacobian_terms(prm, theta, thetad, J, Jdqd):
+    """J (2x3) and the drift J̇θ̇ (2) of the relative end-effector position."""
+    ca = np.empty(3)
+    sa = np.empty(3)
+    psi = 0.0
+    psid = 0.0
+    Jdqd[0] = 0.0
+    Jdqd[1] = 0.0
+    for i in range(3):
+        psi += theta[i]
+        psid += thetad[i]
+        a = prm[P_LEN + 2 + i]
+        ca[i] = a * np.cos(psi)
+        sa[i] = a * np.sin(psi)
+        Jdqd[0] -= ca[i] * psid * psid
+        Jdqd[1] -= sa[i] * psid * psid
+    for j in range(3):
+        jx = 0.0
+        jy = 0.0
+        for i in range(j, 3):
+            jx -= sa[i]
+            jy += ca[i]
+        J[0, j] = jx
+        J[1, j] = jy
+
+
+@njit(**_JIT)
+def jacobian_rate(prm, theta, thetad, Jd):
+    """J̇ (2x3)."""
+    psi = 0.0
+    psid = 0.0
+    ca = np.empty(3)
+    sa = np.empty(3)
+    w = np.empty(3)
+    for i in range(3):
+        psi += theta[i]
+        psid += thetad[i]
+        a = prm[P_LEN + 2 + i]
+        ca[i] = a * np.cos(psi)
+        sa[i] = a * np.sin(psi)
+        w[i] = psid
+    for j in range(3):
+        jx = 0.0
+        jy = 0.0
+        for i in range(j, 3):
+            jx -= ca[i] * w[i]
+            jy -= sa[i] * w[i]
+        Jd[0, j] = jx
+        Jd[1, j] = jy
+
+
+@njit(**_JIT)
+def null_space(J, S):
+    """Unit null-space vector of the 2x3 Jacobian (cross product of its rows). Returns its norm
+    before normalisation (zero only where the rows are parallel, i.e. J is singular)."""
+    S[0] = J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]
+    S[1] = J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]
+    S[2] = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    n = np.sqrt(S[0] * S[0] + S[1] * S[1] + S[2] * S[2])
+    if n > 0.0:
+        S[0] /= n
+        S[1] /= n
+        S[2] /= n
+    return n
+
+
+@njit(**_JIT)
+def pinv_2x3(J, rtol, Jp):
+    """Moore–Penrose pseudo-inverse of a 2x3 matrix by its SVD, J⁺ = V Σ⁺ Uᵀ.
+
+    U and σ² come from the closed-form eigen-decomposition of J Jᵀ; singular values below
+    ``rtol · σ_max`` are treated as zero. Returns (σ_max, σ_min).
+    """
+    a = J[0, 0] * J[0, 0] + J[0, 1] * J[0, 1] + J[0, 2] * J[0, 2]
+    b = J[0, 0] * J[1, 0] + J[0, 1] * J[1, 1] + J[0, 2] * J[1, 2]
+    d = J[1, 0] * J[1, 0] + J[1, 1] * J[1, 1] + J[1, 2] * J[1, 2]
+    half_tr = 0.5 * (a + d)
+    disc = np.sqrt(0.25 * (a - d) * (a - d) + b * b)
+    l1 = half_tr + disc
+    l2 = max(half_tr - disc, 0.0)
+    # eigenvector of the largest eigenvalue (Jacobi rotation angle)
+    ang = 0.5 * np.arctan2(2.0 * b, a - d)
+    u1x, u1y = np.cos(ang), np.sin(ang)
+    u2x, u2y = -u1y, u1x
+    s1 = np.sqrt(l1)
+    s2 = np.sqrt(l2)
+    inv1 = 1.0 / l1 if s1 > 0.0 else 0.0
+    inv2 = 1.0 / l2 if (s1 > 0.0 and s2 > rtol * s1) else 0.0
+    # J⁺ = Jᵀ U Λ⁺ Uᵀ
+    m00 = inv1 * u1x * u1x + inv2 * u2x * u2x
+    m01 = inv1 * u1x * u1y + inv2 * u2x * u2y
+    m11 = inv1 * u1y * u1y + inv2 * u2y * u2y
+    for j in range(3):
+        Jp[j, 0] = J[0, j] * m00 + J[1, j] * m01
+        Jp[j, 1] = J[0, j] * m01 + J[1, j] * m11
+    return s1, s2

@@ -1,0 +1,89 @@
+"""Maneuvers: the thesis' trajectories T and Y (§6, App. F, eq. 126), maneuvers given as data,
+and a seeded random-maneuver generator for training and generalisation tests."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from .config import ConfigError, ManeuverConfig, RandomManeuverConfig, from_dict, load_yaml
+
+NAMED = ("T", "Y")
+#: how many draws the random generator tries before giving up on the reachability check
+_MAX_DRAWS = 1000
+#: the straight path must stay inside this annulus of the robot's workspace (m), radius
+#: measured from the robot base; the 3R robot reaches 0 … 2 m
+REACH_BAND = (0.35, 1.85)
+
+
+def named_maneuver(name: str) -> ManeuverConfig:
+    """Trajectory ``"T"`` or ``"Y"`` from ``configs/maneuvers/<name>.yaml``."""
+    if name not in NAMED:
+        raise ConfigError(f"maneuver: must be one of {list(NAMED)}, 'random' or a mapping, got {name!r}")
+    return from_dict(ManeuverConfig, load_yaml(f"maneuvers/{name}.yaml"), f"maneuver {name}")
+
+
+def load_random_config(source: Mapping | RandomManeuverConfig | None = None) -> RandomManeuverConfig:
+    """Ranges of the random generator (default ``configs/maneuvers/random.yaml``)."""
+    if isinstance(source, RandomManeuverConfig):
+        return source
+    data = load_yaml("maneuvers/random.yaml") if source is None else source
+    return from_dict(RandomManeuverConfig, data, "random_maneuver")
+
+
+def path_reachable(x0: np.ndarray, d_m: np.ndarray, band=REACH_BAND, n: int = 50) -> bool:
+    """True if the straight relative path x0 → x0 + d_m stays inside the workspace band."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    r = np.linalg.norm(x0[None, :] + s * d_m[None, :], axis=1)
+    return bool(np.all((r >= band[0]) & (r <= band[1])))
+
+
+def random_maneuver(rng: np.random.Generator, x0: np.ndarray,
+                    cfg: RandomManeuverConfig | None = None, name: str = "random") -> ManeuverConfig:
+    """Draw payload, d_m (distance and direction in {X0}) and T_m uniformly in the configured
+    ranges, rejecting paths from the initial end-effector position x0 that leave the workspace
+    band :data:`REACH_BAND`."""
+    cfg = load_random_config(cfg)
+    for _ in range(_MAX_DRAWS):
+        dist = rng.uniform(*cfg.distance)
+        ang = np.deg2rad(rng.uniform(*cfg.direction_deg))
+        d_m = dist * np.array([np.cos(ang), np.sin(ang)])
+        payload = rng.uniform(*cfg.payload_mass)
+        T_m = rng.uniform(*cfg.T_m)
+        if path_reachable(np.asarray(x0, float), d_m):
+            return ManeuverConfig(name=name, payload_mass=float(payload),
+                                  d_m=(float(d_m[0]), float(d_m[1])), T_m=float(T_m))
+    raise ConfigError("random_maneuver: no reachable maneuver found in the configured ranges "
+                      f"after {_MAX_DRAWS} draws (check distance and direction_deg)")
+
+
+def resolve_maneuver(spec: Any, rng: np.random.Generator | None = None, x0=None,
+                     random_cfg: RandomManeuverConfig | Mapping | None = None) -> ManeuverConfig:
+    """A :class:`ManeuverConfig` from ``"T"``, ``"Y"``, ``"random"`` (needs rng and x0), a mapping
+    or a ManeuverConfig."""
+    if isinstance(spec, ManeuverConfig):
+        return spec
+    if isinstance(spec, Mapping):
+        return from_dict(ManeuverConfig, spec, "maneuver")
+    if spec == "random":
+        if rng is None or x0 is None:
+            raise ValueError("maneuver='random' needs an rng and the initial end-effector position")
+        return random_maneuver(rng, x0, load_random_config(random_cfg))
+    if isinstance(spec, str):
+        return named_maneuver(spec)
+    raise ConfigError(f"maneuver: must be 'T', 'Y', 'random', a mapping or a ManeuverConfig, got {spec!r}")
+
+
+def command(m: ManeuverConfig, t) -> np.ndarray:
+    """ẍ_e(t) in {X0} (eq. 126), vectorised over t (returns shape t.shape + (2,))."""
+    t = np.asarray(t, dtype=float)
+    a = np.where(t < m.T_m, 2 * np.pi / m.T_m**2 * np.sin(2 * np.pi * t / m.T_m), 0.0)
+    return a[..., None] * np.asarray(m.d_m)
+
+
+def relative_offset(m: ManeuverConfig, t) -> np.ndarray:
+    """x_e(t) − x_e(0) in {X0}: the double integral of eq. (126) (shape t.shape + (2,))."""
+    s = np.clip(np.asarray(t, dtype=float) / m.T_m, 0.0, 1.0)
+    f = s - np.sin(2 * np.pi * s) / (2 * np.pi)
+    return f[..., None] * np.asarray(m.d_m)

@@ -1,0 +1,1 @@
+"""rgb_array rendering placeholder (replaced below)."""

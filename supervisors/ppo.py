@@ -1,0 +1,149 @@
+"""Supervisor driven by a trained stable-baselines3 PPO policy.
+
+The policy acts in a ∈ [−1, 1]; γ is obtained through :func:`supervisors.gamma_map.action_to_gamma`
+(log scale, γ ∈ [γ_min, 1]) unless another ``gamma_mapping`` is given. Observations are
+normalised with the saved ``VecNormalize`` statistics exactly as ``VecNormalize.normalize_obs``
+does: clip((obs − mean) / sqrt(var + ε), −clip_obs, clip_obs).
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexbase_env.observation import OBS_DIM
+
+from .base import Supervisor
+from .gamma_map import GAMMA_MIN, action_to_gamma
+
+GammaMapping = str | Callable[[np.ndarray], np.ndarray]
+#: Names accepted for ``gamma_mapping``.
+GAMMA_MAPPINGS = ("log", "linear", "identity")
+
+
+class PPOSupervisor(Supervisor):
+    """γ from a PPO policy (deterministic action).
+
+    Args:
+        model_path: SB3 ``.zip`` saved by ``PPO.save``.
+        vecnormalize_path: pickle saved by ``VecNormalize.save`` (only ``obs_rms``, ``clip_obs``,
+            ``epsilon`` and ``norm_obs`` are used; no venv is needed). Only load trusted files:
+            this is ``pickle``.
+        gamma_mapping: ``"log"`` (default, γ = γ_min ** ((1 − a)/2)), ``"linear"``
+            (γ = (a + 1)/2), ``"identity"`` (γ = a, for a policy that acts in [0, 1]), or a
+            callable a → γ.
+        gamma_min: γ_min of the ``"log"`` mapping.
+    """
+
+    def __init__(
+        self,
+        model_path: str | Path,
+        vecnormalize_path: str | Path | None = None,
+        gamma_mapping: GammaMapping = "log",
+        gamma_min: float = GAMMA_MIN,
+    ) -> None:
+        from stable_baselines3 import PPO
+
+        model_path = Path(model_path)
+        if not model_path.is_file():
+            raise FileNotFoundError(f"PPO model file not found: {model_path}")
+        self.model = PPO.load(str(model_path), device="cpu")
+        shape = self.model.observation_space.shape
+        if shape != (OBS_DIM,):
+            raise ValueError(f"model observation space must have shape ({OBS_DIM},); got {shape}")
+        if self.model.action_space.shape != (1,):
+            raise ValueError(f"model action space must have shape (1,); got {self.model.action_space.shape}")
+        self.model_path = model_path
+        self.vecnormalize_path = Path(vecnormalize_path) if vecnormalize_path is not None else None
+        self._norm = self._load_norm(self.vecnormalize_path) if self.vecnormalize_path else None
+        self.gamma_min = float(gamma_min)
+        self._map = self._make_mapping(gamma_mapping, self.gamma_min)
+        self.gamma_mapping = gamma_mapping
+
+    @staticmethod
+    def _make_mapping(mapping: GammaMapping, gamma_min: float) -> Callable[[np.ndarray], np.ndarray]:
+        if callable(mapping):
+            return mapping
+        if mapping == "log":
+            action_to_gamma(0.0, gamma_min)  # validates gamma_min
+            return lambda a: action_to_gamma(a, gamma_min)
+        if mapping == "linear":
+            return lambda a: (np.clip(a, -1.0, 1.0) + 1.0) / 2.0
+        if mapping == "identity":
+            return lambda a: np.clip(a, 0.0, 1.0)
+        raise ValueError(f"gamma_mapping must be one of {GAMMA_MAPPINGS} or a callable; got {mapping!r}")
+
+    @staticmethod
+    def _load_norm(path: Path) -> dict[str, Any] | None:
+        if not path.is_file():
+            raise FileNotFoundError(f"VecNormalize file not found: {path}")
+        with open(path, "rb") as fh:
+            vn = pickle.load(fh)
+        if not getattr(vn, "norm_obs", True):
+            return None
+        rms = vn.obs_rms
+        mean, var = np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64)
+        if mean.shape != (OBS_DIM,):
+            raise ValueError(f"VecNormalize obs_rms must have shape ({OBS_DIM},); got {mean.shape}")
+        return {"mean": mean, "std": np.sqrt(var + float(vn.epsilon)), "clip": float(vn.clip_obs)}
+
+    @classmethod
+    def from_dir(cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any) -> "PPOSupervisor":
+        """Load ``model.zip`` (or ``best_model.zip``; ``prefer_best`` swaps the order),
+        ``vecnormalize.pkl`` if present and ``gamma_min`` from ``config.yaml`` if present
+        (top-level key, or one level down, e.g. ``env: {gamma_min: ...}``). ``kwargs``
+        override these and go to ``__init__``.
+        """
+        run_dir = Path(run_dir)
+        if not run_dir.is_dir():
+            raise FileNotFoundError(f"PPO run directory not found: {run_dir}")
+        names = ["model.zip", "best_model.zip"]
+        if prefer_best:
+            names.reverse()
+        model = next((run_dir / n for n in names if (run_dir / n).is_file()), None)
+        if model is None:
+            raise FileNotFoundError(f"no {' or '.join(names)} in {run_dir}")
+        vn = run_dir / "vecnormalize.pkl"
+        kwargs.setdefault("vecnormalize_path", vn if vn.is_file() else None)
+        gmin = _gamma_min_from_config(run_dir / "config.yaml")
+        if gmin is not None:
+            kwargs.setdefault("gamma_min", gmin)
+        return cls(model, **kwargs)
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """Observations as the policy saw them in training (float32)."""
+        obs = np.asarray(obs, dtype=np.float64)
+        if self._norm is not None:
+            n = self._norm
+            obs = np.clip((obs - n["mean"]) / n["std"], -n["clip"], n["clip"])
+        return obs.astype(np.float32)
+
+    def _gamma(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return np.asarray(self._map(np.asarray(action, dtype=np.float64).reshape(-1)))
+
+    def __repr__(self) -> str:
+        return (f"PPOSupervisor(model_path={str(self.model_path)!r}, vecnormalize_path="
+                f"{str(self.vecnormalize_path) if self.vecnormalize_path else None!r}, "
+                f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min})")
+
+
+def _gamma_min_from_config(path: Path) -> float | None:
+    if not path.is_file():
+        return None
+    import yaml
+
+    with open(path) as fh:
+        cfg = yaml.safe_load(fh) or {}
+    if not isinstance(cfg, dict):
+        return None
+    if "gamma_min" in cfg:
+        return float(cfg["gamma_min"])
+    for v in cfg.values():
+        if isinstance(v, dict) and "gamma_min" in v:
+            return float(v["gamma_min"])
+    return None
