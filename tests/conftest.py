@@ -42,12 +42,8 @@ def model_config(com_fraction: float | None = None, gravity=None,
 
 
 def env_config(**kw):
-    """EnvConfig from its dataclass defaults plus overrides (independent of the YAML default,
-    which may not exist yet)."""
-    try:
-        return load_env_config(**kw)
-    except Exception:  # configs/env/default.yaml missing: use the dataclass defaults
-        return load_env_config({}, **kw)
+    """EnvConfig from configs/env/default.yaml with keyword overrides."""
+    return load_env_config(**kw)
 
 
 class IndependentChain:
@@ -116,9 +112,10 @@ class IndependentChain:
 
     def dM(self, q, k, e=1e-3):
         """∂M/∂q_k by the 5-point central difference of :meth:`mass_matrix`.
-        Truncation ≈ e⁴/30·|M⁽⁵⁾| ~ 3e-14·‖M‖ (each q-derivative of cos(φ_a−φ_b) has a factor of
-        at most 1 in magnitude... up to the sum over bodies, so |M⁽⁵⁾| ≲ a few ‖M‖); rounding
-        ≈ 1.5·ε·‖M‖/e ~ 3e-13·‖M‖. Tests use 1e-9·‖M‖, well above both."""
+
+        Every q-derivative of an entry μ_ab cos(φ_a − φ_b) has a factor of magnitude ≤ 1, so
+        |M⁽⁵⁾| ≲ ‖μ‖ ~ ‖M‖: truncation e⁴/30·‖M‖ ≈ 3e-14‖M‖, rounding ≈ 1.5 ε‖M‖/e ≈ 3e-13‖M‖
+        at e = 1e-3. Tests allow 1e-9‖M‖ (≥ 1000x margin)."""
         q = np.asarray(q, float)
         d = np.zeros(5)
         d[k] = e
