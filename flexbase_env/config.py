@@ -189,8 +189,8 @@ class RandomManeuverConfig:
     """Ranges of the seeded random-maneuver generator (uniform in each range)."""
 
     payload_mass: tuple[float, ...] = field(default=(0.0, 1200.0), metadata=_rng(0.0, length=2))
-    distance: tuple[float, ...] = field(default=(0.2, 1.1), metadata=_rng(0.0, 4.0, length=2))
-    direction_deg: tuple[float, ...] = field(default=(130.0, 230.0),
+    distance: tuple[float, ...] = field(default=(0.2, 1.15), metadata=_rng(0.0, 4.0, length=2))
+    direction_deg: tuple[float, ...] = field(default=(135.0, 225.0),
                                              metadata=_rng(-360.0, 360.0, length=2))
     T_m: tuple[float, ...] = field(default=(2.5, 4.5), metadata=_rng(0.1, 600.0, length=2))
 

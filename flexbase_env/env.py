@@ -139,6 +139,7 @@ class FlexBaseEnv(gym.Env):
         self._diag = np.zeros(N_DIAG)
         self._x = np.zeros(10)
         self._x_prev = np.zeros(10)
+        self._diag_prev = np.zeros(N_DIAG)
         self.maneuver: ManeuverConfig | None = None
         self.model: FlexBaseModel | None = None
         self.prm: np.ndarray | None = None
@@ -170,9 +171,10 @@ class FlexBaseEnv(gym.Env):
             hist = np.zeros((self._n_steps, N_DIAG))
             k, st = run_episode(prm, x, self._n_steps, 0.0, np.inf, -1.0, hist)
             ef = hist[:k, D_EF]
-            ref = float(np.mean(ef)) if st == OK and np.all(np.isfinite(ef)) else float("nan")
+            ef = ef[np.isfinite(ef)]  # a diverging baseline (unreachable maneuver): its finite part
+            ref = float(np.mean(ef)) if ef.size else 0.0
             if not np.isfinite(ref) or ref <= 1e-12:
-                ref = 1e-12  # no motion (d_m = 0) or a diverging baseline: avoid dividing by 0
+                ref = 1e-12  # no motion (d_m = 0): avoid dividing by 0
             if len(_BASELINE_CACHE) >= _BASELINE_CACHE_MAX:
                 _BASELINE_CACHE.clear()
             _BASELINE_CACHE[key] = ref
@@ -232,12 +234,17 @@ class FlexBaseEnv(gym.Env):
             raise ValueError(f"action: γ must be a finite number in [0, 1], got {gamma!r}")
         gamma = min(max(float(gamma), 0.0), 1.0)
         self._x_prev[:] = self._x
+        self._diag_prev[:] = self._diag
         status = _step(self.prm, self._x, self._k, gamma, self._hard_limit,
                        self.config.sigma_min_tol, self._diag)
         self._k += 1
         d = self._diag
         if status == NON_FINITE:
+            # restore the last finite state and its readings; keep what is finite of this step
             self._x[:] = self._x_prev
+            d[D_EF:D_GAMMA] = self._diag_prev[D_EF:D_GAMMA]
+            bad = ~np.isfinite(d)
+            d[bad] = self._diag_prev[bad]
             d[D_GAMMA] = gamma
         fill_observation(self.prm, self._x, d, self._ef_ref, self._obs)
         terminated = status != OK

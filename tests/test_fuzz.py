@@ -1,0 +1,80 @@
+"""Property-based fuzzing of ``FlexBase-v0`` (issue #2 §6, §8): random γ sequences (0, 1, values
+outside [0, 1], tiny values) over random maneuvers (payload, reachable d_m, T_m) and random laws
+and weightings never put a NaN or inf into an observation or a reward (nor into the numeric
+``info`` entries), and every episode end is one of the documented ones.
+
+The hard speed limit is drawn too: raised to 1e5 °/s, unstable runs reach the ``non_finite``
+termination (state restored to the last finite one), whose observation and reward must stay
+finite as well. (The numeric ``info`` entries of a ``non_finite`` step are checked by
+``tests/test_env.py::test_non_finite_termination_info_finite``, not here.)
+
+Bounded so the file runs in a few seconds: ``duration_factor=1`` and at most ``MAX_STEPS`` steps
+per example.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from flexbase_env import LAWS, WEIGHTINGS
+from flexbase_env.env import FlexBaseEnv
+from flexbase_env.maneuver import path_reachable
+from flexbase_env.model import FlexBaseModel
+
+MAX_STEPS = 250
+X0_REL = FlexBaseModel().ee_position_relative(FlexBaseModel().theta_initial)
+REASONS = {"", "joint_speed_limit", "singular_jacobian", "non_finite"}
+NUMERIC_INFO = ("t", "gamma", "u", "theta_dd_cmd", "q", "qd", "tau", "base_energy",
+                "tracking_error", "B_norm", "sigma_min_J", "reward_energy", "reward_speed",
+                "reward_termination")
+
+gamma_values = st.one_of(
+    st.sampled_from([0.0, 1.0, 1e-5, 1e-12, 5e-324, 1.0 - 1e-12, -0.3, 1.7, -1e300, 1e300]),
+    st.floats(0.0, 1.0),
+    st.floats(-10.0, 10.0, allow_nan=False, allow_infinity=False),
+)
+
+
+@st.composite
+def maneuvers(draw):
+    dist = draw(st.floats(0.0, 1.6))
+    ang = np.deg2rad(draw(st.floats(0.0, 360.0)))
+    d_m = (float(dist * np.cos(ang)), float(dist * np.sin(ang)))
+    assume(path_reachable(X0_REL, np.array(d_m), band=(0.2, 1.95)))
+    return {
+        "name": "fuzz",
+        "payload_mass": draw(st.one_of(st.just(0.0), st.floats(0.0, 2000.0))),
+        "d_m": d_m,
+        "T_m": draw(st.floats(0.4, 5.0)),
+    }
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(maneuver=maneuvers(), law=st.sampled_from(LAWS), weighting=st.sampled_from(WEIGHTINGS),
+       gammas=st.lists(gamma_values, min_size=1, max_size=40),
+       hold=st.integers(1, 20), hard_limit=st.sampled_from([360.0, 720.0, 1e5]))
+def test_no_nan_or_inf_ever(maneuver, law, weighting, gammas, hold, hard_limit):
+    env = FlexBaseEnv(maneuver=maneuver, law=law, weighting=weighting, duration_factor=1.0,
+                      hard_speed_limit_deg_s=hard_limit)
+    obs, info = env.reset(seed=0)
+    assert obs.dtype == np.float32 and np.all(np.isfinite(obs))
+    assert np.isfinite(info["baseline_mean_energy"]) and info["baseline_mean_energy"] > 0
+    n = min(env.n_steps, MAX_STEPS)
+    for k in range(n):
+        g = gammas[(k // hold) % len(gammas)]
+        obs, r, term, trunc, info = env.step(np.array([g], dtype=np.float64))
+        assert np.all(np.isfinite(obs)), (k, obs)
+        assert env.observation_space.contains(obs)
+        assert np.isfinite(r), (k, r, info)
+        for key in NUMERIC_INFO if info["termination_reason"] != "non_finite" else ():
+            assert np.all(np.isfinite(info[key])), (k, key, info[key])
+        assert 0.0 <= info["gamma"] <= 1.0
+        assert info["termination_reason"] in REASONS
+        assert term == (info["termination_reason"] != "")
+        if term or trunc:
+            assert not (term and trunc)
+            assert trunc == (k + 1 == env.n_steps)
+            break
