@@ -8,7 +8,9 @@ copied into an object.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import math
 import typing
 from dataclasses import dataclass, field
@@ -134,10 +136,16 @@ def load_yaml(path: str | Path) -> dict:
         p = CONFIG_DIR / p
     if not p.exists():
         raise ConfigError(f"config file not found: {path}")
-    with open(p) as fh:
+    return copy.deepcopy(_read_yaml(str(p.resolve()), p.stat().st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=128)
+def _read_yaml(path: str, _mtime_ns: int) -> dict:
+    """Parsed YAML, cached per (path, modification time): gym.make re-reads the defaults."""
+    with open(path) as fh:
         data = yaml.safe_load(fh)
     if not isinstance(data, dict):
-        raise ConfigError(f"{p}: expected a YAML mapping at top level")
+        raise ConfigError(f"{path}: expected a YAML mapping at top level")
     return data
 
 

@@ -1,0 +1,247 @@
+"""The evaluation harness: a tiny grid writes the table, plots and resolved config; a rerun
+skips finished runs; result files are written atomically; the study normalises by the
+baseline; the evaluate YAML is validated."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import yaml
+
+from evaluate import grid as G
+from evaluate.cli import main
+from evaluate.config import load_evaluate_config, validate
+from evaluate.report import write_report
+from evaluate.study import run_study, study
+from flexbase_env.config import ConfigError
+
+#: short episodes: T_m = 3 s, 1·T_m at Δt = 0.02 s → 150 steps
+ENV = {"duration_factor": 1.0, "dt": 0.02}
+SUPS = ["fixed_0.5", "fuzzy_case1"]
+
+
+def tiny_specs():
+    specs, skipped = G.build_grid(SUPS, ["T"], ["rw_de"], ["W1"], ENV)
+    assert skipped == {}
+    return specs
+
+
+@pytest.fixture
+def spy(monkeypatch):
+    """Count the runs actually simulated (in-process grid)."""
+    calls = []
+    real = G.execute
+
+    def counting(resolved, runs_dir):
+        calls.append(resolved["key"])
+        return real(resolved, runs_dir)
+
+    monkeypatch.setattr(G, "execute", counting)
+    return calls
+
+
+def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
+    specs = tiny_specs()
+    assert [s["supervisor"] for s in specs] == ["baseline", *SUPS]
+    assert specs[0]["law"] == "baseline"
+    g = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert (g.executed, g.reused, g.failures) == (3, 0, {})
+    assert len(spy) == 3
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 3
+
+    rep = write_report(g.ok, tmp_path, {"maneuvers": ["T"], "env": ENV})
+    with open(tmp_path / "metrics.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["supervisor"] for r in rows] == ["baseline", *SUPS]
+    for col in ("maneuver", "law", "weighting", "supervisor", "unstable", "e_norm", "CE_norm",
+                "peak_speed", "peak_speed_norm", "Ef_integral", "Ef_integral_norm",
+                "Ef_peak_norm", "Ef_final_norm"):
+        assert col in rows[0], col
+    assert float(rows[0]["Ef_integral_norm"]) == pytest.approx(1.0)
+    assert float(rows[1]["Ef_integral_norm"]) != pytest.approx(1.0)
+    md = (tmp_path / "metrics.md").read_text()
+    assert "Ef_integral_norm" in md and "fuzzy_case1" in md and "peak_speed (deg/s)" in md
+    png = tmp_path / "plots" / "T_rw_de_W1.png"
+    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert rep["paths"]["plots"] == [png]
+    assert yaml.safe_load((tmp_path / "config.yaml").read_text())["env"] == ENV
+    # histories for the plots are stored with each run
+    res = json.loads(next((tmp_path / "runs").glob("*.json")).read_text())
+    assert set(res["history"]) >= {"t", "E_f", "gamma", "max_speed_deg_s", "tracking_error"}
+    assert len(res["history"]["t"]) == res["metrics"]["n_steps"] == 150
+
+    # rerun: nothing simulated, same numbers
+    spy.clear()
+    g2 = G.run_grid(tiny_specs(), tmp_path, jobs=1, progress=False)
+    assert (g2.executed, g2.reused) == (0, 3) and spy == []
+    assert [r["metrics"] for r in g2.ok] == [r["metrics"] for r in g.ok]
+    # an "interrupted" grid: one result missing → only that run is redone
+    (tmp_path / "runs" / f"{specs[2]['key']}.json").unlink()
+    g3 = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert (g3.executed, g3.reused) == (1, 2) and spy == [specs[2]["key"]]
+
+
+def test_parallel_grid_matches_in_process(tmp_path):
+    specs = tiny_specs()
+    a = G.run_grid(specs, tmp_path / "a", jobs=1, progress=False)
+    b = G.run_grid(specs, tmp_path / "b", jobs=2, progress=False)
+    assert b.executed == 3 and not b.failures
+    assert [r["metrics"] for r in a.ok] == [r["metrics"] for r in b.ok]
+
+
+class _HalfWriter:
+    """A file whose write() puts half the text on disk, then fails (disk full midway)."""
+
+    def __init__(self, fh):
+        self.fh = fh
+
+    def write(self, text):
+        self.fh.write(text[: len(text) // 2])
+        self.fh.flush()
+        raise OSError("disk full (simulated)")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+        return False
+
+
+def test_result_written_atomically(tmp_path, monkeypatch):
+    specs = tiny_specs()[:2]
+    real_fdopen = G.os.fdopen
+    monkeypatch.setattr(G.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k)))
+    g = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert g.executed == 0 and len(g.failures) == 2
+    assert "disk full" in next(iter(g.failures.values()))
+    assert list((tmp_path / "runs").iterdir()) == []  # no result file, no partial temp file
+    monkeypatch.undo()
+    g2 = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert g2.executed == 2 and not g2.failures
+    assert all(G.load_result(G.result_path(tmp_path / "runs", s)) for s in specs)
+
+
+def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
+    p = tmp_path / "r.json"
+    G.write_json_atomic(p, {"a": 1})
+
+    def boom(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(G.json, "dumps", boom)
+    with pytest.raises(RuntimeError):
+        G.write_json_atomic(p, {"a": 2})
+    assert json.loads(p.read_text()) == {"a": 1}
+    assert [x.name for x in tmp_path.iterdir()] == ["r.json"]
+
+
+def test_spec_key_stable_and_sensitive():
+    t = {"name": "T", "payload_mass": 1133.98, "d_m": [-0.78, 0.15], "T_m": 3.0}
+    k = lambda man="T", env=ENV, sup="fixed_0.5", law="rw_de": G.resolve_spec(  # noqa: E731
+        G.RunSpec(sup, man, law, "W1", env))
+    a, b = k(), k()
+    assert a["key"] == b["key"] and len(a["key"]) == 20
+    assert k(man=t)["key"] == a["key"]                     # T given as data = named T
+    assert k(man=dict(t, T_m=3.1))["key"] != a["key"]      # maneuver numbers enter the key
+    assert k(env={"duration_factor": 1.0, "dt": 0.01})["key"] != a["key"]  # so do overrides
+    assert k(sup="fixed_0.25")["key"] != a["key"]
+    # same group (→ same baseline) for every supervisor and law of a maneuver
+    assert k(sup="fuzzy_case1")["group"] == k(law="gpm")["group"] == a["group"]
+    assert k(env={"dt": 0.02})["group"] != a["group"]
+    with pytest.raises(ConfigError, match="grid axes"):
+        k(env={"law": "gpm"})
+
+
+def test_random_maneuvers_seeded_and_prefix_stable():
+    m3 = G.resolve_maneuvers(["random:3"], seed=2026)
+    assert [m.name for m in m3] == ["random_01", "random_02", "random_03"]
+    assert G.resolve_maneuvers(["random:2"], seed=2026) == m3[:2]
+    assert G.resolve_maneuvers(["random:3"], seed=2026) == m3
+    assert G.resolve_maneuvers(["random:3"], seed=7) != m3
+    assert len({m.d_m for m in m3}) == 3
+    with pytest.raises(ConfigError):
+        G.resolve_maneuvers(["random:x"])
+    with pytest.raises(ConfigError):
+        G.resolve_maneuvers(["Z"])
+
+
+def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
+    import supervisors.registry as R
+
+    real = R.load_supervisor_config
+    monkeypatch.setattr(R, "load_supervisor_config", lambda name: (
+        {"type": "ppo", "path": str(tmp_path / "no_such_policy")} if name == "ppo_missing"
+        else real(name)))
+    msgs = []
+    specs, skipped = G.build_grid(["fixed_0.5", "ppo_missing"], ["T"], env=ENV, warn=msgs.append)
+    assert list(skipped) == ["ppo_missing"]
+    assert len(msgs) == 1 and "ppo_missing" in msgs[0] and "not found" in msgs[0]
+    assert [s["supervisor"] for s in specs] == ["baseline", "fixed_0.5"]
+
+
+def test_study_reduced_set_normalised_by_baseline(tmp_path):
+    rows, g = study(tmp_path, jobs=1, maneuvers=("T",), laws=("rw_de", "gpm"),
+                    weightings=("W1",), gammas=(0.5, 1.0), env=ENV)
+    assert g.executed == 5
+    assert [(r["law"], r["gamma"]) for r in rows] == [
+        ("baseline", 0.0), ("rw_de", 0.5), ("rw_de", 1.0), ("gpm", 0.5), ("gpm", 1.0)]
+    base = rows[0]
+    for k in ("e_norm", "CE_norm", "peak_speed_norm", "Ef_integral_norm", "Ef_peak_norm",
+              "Ef_final_norm"):
+        assert base[k] == pytest.approx(1.0), k
+    assert rows[1]["Ef_integral_norm"] == pytest.approx(rows[1]["Ef_integral"] / base["Ef_integral"])
+    # γ = 1: every law reduces to u_SRM (thesis), so GPM and RW-DE coincide
+    assert rows[2]["Ef_integral"] == pytest.approx(rows[4]["Ef_integral"], rel=1e-6)
+    md = (tmp_path / "study.md").read_text()
+    assert "γ=0.5" in md and "rw_de" in md
+    assert (tmp_path / "study.csv").is_file()
+    # the benchmark entry point: no out_dir → nothing reused, nothing left behind
+    rows2 = run_study(None, jobs=1, maneuvers=("T",), laws=("rw_de",), weightings=("W1",),
+                      gammas=(0.5,), env=ENV)
+    assert [r["Ef_integral"] for r in rows2] == [rows[0]["Ef_integral"], rows[1]["Ef_integral"]]
+
+
+def test_evaluate_config_validation(tmp_path):
+    cfg = load_evaluate_config()
+    assert cfg.maneuvers == ("T", "Y") and cfg.laws == ("rw_de",) and cfg.weightings == ("W1",)
+    assert {"fixed_1e-5", "fixed_1e-2", "fixed_5e-2", "fuzzy_case1", "fuzzy_case4", "ppo"} <= set(cfg.supervisors)
+    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['supervisor'\].*allowed keys"):
+        validate({"supervisor": ["fixed_0.5"]})
+    with pytest.raises(ConfigError, match="laws"):
+        validate({"laws": ["rw_dee"]})
+    with pytest.raises(ConfigError, match="weightings"):
+        validate({"weightings": ["W4"]})
+    with pytest.raises(ConfigError, match="dtt"):
+        validate({"env": {"dtt": 0.01}})
+    with pytest.raises(ConfigError, match="env.dt"):
+        validate({"env": {"dt": -1}})
+    with pytest.raises(ConfigError, match="supervisors"):
+        validate({"supervisors": ["no_such_supervisor"]})
+    with pytest.raises(ConfigError, match="jobs"):
+        validate({"jobs": 0})
+    with pytest.raises(ConfigError, match="maneuvers"):
+        validate({"maneuvers": "T"})
+
+
+def test_cli_evaluate_end_to_end(tmp_path, capsys):
+    out = tmp_path / "out"
+    cfg = tmp_path / "eval.yaml"
+    cfg.write_text(yaml.safe_dump({"supervisors": ["fixed_0.5"], "maneuvers": ["T"], "env": ENV,
+                                   "out": str(out), "jobs": 1, "progress": False}))
+    assert main(["evaluate", "--config", str(cfg)]) == 0
+    text = capsys.readouterr().out
+    assert "fixed_0.5" in text and "Ef_integral_norm" in text and str(out / "plots") in text
+    for f in ("metrics.csv", "metrics.md", "config.yaml", "plots/T_rw_de_W1.png"):
+        assert (out / f).is_file(), f
+    conf = yaml.safe_load((out / "config.yaml").read_text())
+    assert conf["maneuvers"][0]["T_m"] == 3.0 and conf["env_overrides"] == ENV
+    assert main(["evaluate", "--config", str(cfg)]) == 0
+    assert "0 simulated, 2 reused" in capsys.readouterr().out
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("supervisorz: [fixed_0.5]\n")
+    assert main(["evaluate", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "supervisorz" in err and "allowed keys" in err
