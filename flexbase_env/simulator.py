@@ -15,7 +15,7 @@ from numba import njit
 
 from . import observation as O
 from .dynamics import base_acceleration, base_energy, chain_terms, integrate, joint_positions, robot_torque, total_energy
-from .kinematics import ee_relative, jacobian_terms, pinv_2x3
+from .kinematics import ee_relative, jacobian_terms, null_space, pinv_2x3
 from .laws import L_THDD, L_U, N_LAW_OUT, redundancy_law
 from .params import (
     D_BNORM, D_EF, D_ERR, D_ERR_REL, D_ETOT, D_GAMMA, D_PDD, D_SIGMA, D_TAU, D_THDD, D_U, D_XDD,
@@ -88,16 +88,11 @@ def _measure(prm, x, t, diag):
     J = np.empty((2, 3))
     Jdqd = np.empty(2)
     jacobian_terms(prm, q[2:], qd[2:], J, Jdqd)
-    S0 = J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]
-    S1 = J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]
-    S2 = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-    sn = np.sqrt(S0 * S0 + S1 * S1 + S2 * S2)
-    if sn > 0.0:
-        b0 = (M[0, 2] * S0 + M[0, 3] * S1 + M[0, 4] * S2) / sn
-        b1 = (M[1, 2] * S0 + M[1, 3] * S1 + M[1, 4] * S2) / sn
-        diag[D_BNORM] = np.sqrt(b0 * b0 + b1 * b1)
-    else:
-        diag[D_BNORM] = 0.0
+    S = np.empty(3)
+    null_space(J, S)  # zero vector where J is singular, so ‖B‖ = 0 there
+    b0 = M[0, 2] * S[0] + M[0, 3] * S[1] + M[0, 4] * S[2]
+    b1 = M[1, 2] * S[0] + M[1, 3] * S[1] + M[1, 4] * S[2]
+    diag[D_BNORM] = np.sqrt(b0 * b0 + b1 * b1)
     Jp = np.empty((3, 2))
     _, smin = pinv_2x3(J, prm[P_PINV_RTOL], Jp)
     diag[D_SIGMA] = smin
