@@ -1,1 +1,9 @@
-"""flexbase: train."""
+"""flexbase: train RL baselines (SB3 PPO) that choose γ on ``FlexBase-v0``.
+
+* :mod:`train.wrappers` – :class:`LogGammaAction`, :class:`ManeuverMix`, :class:`ManeuverCycle`;
+* :mod:`train.config` – the validated training YAML (``configs/train/*.yaml``);
+* :mod:`train.ppo` – :func:`train` (vectorised envs, VecNormalize, EvalCallback on a fixed
+  validation set, checkpoints, TensorBoard, resume);
+* :mod:`train.cli` – the ``flexbase-train`` / ``python -m train`` entry point;
+* :mod:`train.compare` – the goal check of the shipped policy against fixed γ and fuzzy.
+"""

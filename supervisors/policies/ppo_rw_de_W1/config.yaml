@@ -1,0 +1,91 @@
+env:
+  law: rw_de
+  weighting: W1
+  maneuver_mix:
+    T: 0.25
+    Y: 0.25
+    random: 0.5
+  gamma_min: 1.0e-05
+  overrides:
+    reward:
+      speed_weight: 100.0
+  random_maneuver: null
+n_envs: 4
+vec_env: dummy
+n_timesteps: 1500000
+policy: MlpPolicy
+policy_kwargs:
+  net_arch:
+  - 64
+  - 64
+  activation_fn: tanh
+  log_std_init: -2.5
+  ortho_init: true
+init_action: 0.8
+learning_rate: lin_3.0e-4
+n_steps: 1024
+batch_size: 256
+gamma: 0.995
+gae_lambda: 0.95
+ent_coef: 0.0
+vf_coef: 0.5
+max_grad_norm: 0.5
+clip_range: 0.2
+n_epochs: 10
+normalize:
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+  clip_reward: 10.0
+seed: 0
+eval:
+  freq: 50000
+  n_random: 8
+  seed: 1000
+  deterministic: true
+checkpoint_freq: 100000
+tensorboard: true
+torch_threads: 1
+device: cpu
+meta:
+  command: flexbase-train --config configs/train/ppo.yaml --out /tmp/runs/final --seed
+    0
+  seed: 0
+  gamma_min: 1.0e-05
+  resume: null
+  out: /tmp/runs/final
+  versions:
+    python: 3.11.7
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    gymnasium: 1.4.0
+    numpy: 2.4.6
+  env_config:
+    law: rw_de
+    weighting: W1
+    dt: 0.01
+    substeps: 4
+    duration_factor: 2.0
+    joint_speed_limit_deg_s: 135.0
+    hard_speed_limit_deg_s: 360.0
+    sigma_min_tol: 0.001
+    pinv_rtol: 1.0e-08
+    b_rtol: 1.0e-09
+    w3_ratio_max: 0.999
+    reward:
+      energy_weight: 1.0
+      speed_weight: 100.0
+      termination_weight: 5.0
+  started: '2026-12-13T13:10:46'
+  result:
+    status: completed
+    num_timesteps: 1503232
+    start_timesteps: 0
+    wall_time_s: 508.7
+    finished: '2026-12-13T13:19:16'
+  shipped:
+    model.zip: best_model.zip of the run (EvalCallback best on the validation set)
+    vecnormalize.pkl: best_vecnormalize.pkl of the run (statistics saved with that
+      model)
+    num_timesteps: 200000
+    validation_mean_reward: -674.6

@@ -1,0 +1,255 @@
+"""train: wrappers, config validation, a tiny PPO run that saves/loads/predicts, resume, CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from flexbase_env.env import FlexBaseEnv  # noqa: E402
+from supervisors.gamma_map import action_to_gamma  # noqa: E402
+from train.config import DEFAULTS, TrainConfigError, load_config, validate_config  # noqa: E402
+from train.wrappers import LogGammaAction, ManeuverCycle, ManeuverMix  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+GMIN = 1e-4  # not the default 1e-5, so the test sees that config.yaml's gamma_min is used
+
+
+def tiny_config(**over) -> dict:
+    cfg = {
+        "env": {"maneuver_mix": {"T": 0.3, "Y": 0.3, "random": 0.4}, "gamma_min": GMIN},
+        "n_envs": 2, "n_timesteps": 256, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
+        "policy_kwargs": {"net_arch": [16, 16]},
+        "seed": 3, "eval": {"freq": 128, "n_random": 1, "seed": 99},
+        "checkpoint_freq": 128, "tensorboard": True,
+    }
+    cfg.update(over)
+    return cfg
+
+
+# ------------------------------------------------------------------------ wrappers
+def test_log_gamma_action_endpoints_and_env_gamma():
+    env = LogGammaAction(FlexBaseEnv(maneuver="T"), gamma_min=GMIN)
+    assert env.action_space.shape == (1,)
+    assert env.action_space.low[0] == -1 and env.action_space.high[0] == 1
+    np.testing.assert_allclose(env.action(np.array([-1.0])), [GMIN], rtol=1e-6)
+    np.testing.assert_allclose(env.action(np.array([1.0])), [1.0], rtol=1e-6)
+    np.testing.assert_allclose(env.action(np.array([0.0])), [np.sqrt(GMIN)], rtol=1e-6)
+    np.testing.assert_allclose(env.action(np.array([5.0])), [1.0], rtol=1e-6)  # clipped
+    env.reset()
+    _, _, _, _, info = env.step(np.array([-1.0], np.float32))
+    assert info["gamma"] == pytest.approx(GMIN, rel=1e-5)
+    _, _, _, _, info = env.step(np.array([0.5], np.float32))
+    assert info["gamma"] == pytest.approx(GMIN ** 0.25, rel=1e-5)
+
+
+def test_maneuver_mix_respects_probabilities():
+    env = ManeuverMix(FlexBaseEnv(maneuver="T"), {"T": 0.7, "Y": 0.3, "random": 0.0}, seed=1)
+    picks = [env.choose() for _ in range(4000)]
+    frac_t = picks.count("T") / len(picks)
+    assert abs(frac_t - 0.7) < 0.03
+    assert "random" not in picks
+    for _ in range(5):  # the choice reaches the env
+        _, info = env.reset()
+        assert info["maneuver"] == info["maneuver_choice"] == env.unwrapped.maneuver.name
+    _, info = env.reset(options={"maneuver": "Y"})  # explicit option wins
+    assert info["maneuver"] == "Y"
+    with pytest.raises(ValueError, match="unknown maneuver"):
+        ManeuverMix(FlexBaseEnv(), {"Z": 1.0})
+    with pytest.raises(ValueError, match="all be zero"):
+        ManeuverMix(FlexBaseEnv(), {"T": 0.0})
+
+
+def _sequence(seed, n=8):
+    env = ManeuverMix(FlexBaseEnv(maneuver="T"), {"T": 0.2, "Y": 0.2, "random": 0.6})
+    out = []
+    for i in range(n):
+        env.reset(seed=seed if i == 0 else None)
+        m = env.unwrapped.maneuver
+        out.append((m.name, m.payload_mass, m.d_m, m.T_m))
+    return out
+
+
+def test_maneuver_mix_seeded_determinism():
+    a, b, c = _sequence(5), _sequence(5), _sequence(6)
+    assert a == b
+    assert a != c
+    assert any(name == "random" for name, *_ in a)
+
+
+def test_maneuver_cycle_runs_each_once():
+    env = ManeuverCycle(FlexBaseEnv(), ["T", "Y"])
+    names = [env.reset()[1]["maneuver"] for _ in range(5)]
+    assert names == ["T", "Y", "T", "Y", "T"]
+
+
+def test_validation_set_disjoint_from_training_draws():
+    from train.ppo import draw_random_maneuvers
+
+    val = draw_random_maneuvers(99, 3)
+    assert val == draw_random_maneuvers(99, 3)  # seeded
+    train_draws = {m.d_m for s in (3, 4) for m in draw_random_maneuvers(s, 3)}
+    assert not ({m.d_m for m in val} & train_draws)
+
+
+# ------------------------------------------------------------------------ config
+def test_shipped_config_is_valid():
+    cfg = load_config(REPO / "configs" / "train" / "ppo.yaml")
+    assert cfg["env"]["law"] == "rw_de" and cfg["env"]["weighting"] == "W1"
+    assert set(cfg) == set(DEFAULTS)
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"n_step": 64}, r"unknown key\(s\) \['n_step'\]; allowed keys are .*'n_steps'"),
+    ({"n_steps": "64"}, r"n_steps: expected an integer in \[2, inf\]"),
+    ({"gamma": 1.5}, r"gamma: must be a finite number in \[0.0, 1.0\]"),
+    ({"learning_rate": -1.0}, r"learning_rate: must be a finite number in \(0.0, inf"),
+    ({"learning_rate": "exp_3"}, r"learning_rate: expected a positive number or 'lin_<number>'"),
+    ({"env": {"lawz": "rw_de"}}, r"env: unknown key\(s\) \['lawz'\]; allowed keys are \[.*'law'"),
+    ({"env": {"law": "pid"}}, r"env.law: must be one of \['baseline'"),
+    ({"env": {"maneuver_mix": {"Q": 1}}}, r"env.maneuver_mix: unknown maneuver 'Q'"),
+    ({"env": {"gamma_min": 0}}, r"env.gamma_min: must be a finite number in \(0.0, 1.0\)"),
+    ({"env": {"overrides": {"dtt": 0.1}}}, r"env.overrides: env: unknown key\(s\) \['dtt'\]"),
+    ({"env": {"overrides": {"reward": {"speed_weight": -1}}}}, r"env.overrides: env.reward.speed_weight"),
+    ({"normalize": {"norm_obs": "yes"}}, r"normalize.norm_obs: expected true or false"),
+    ({"policy_kwargs": {"activation_fn": "gelu"}}, r"policy_kwargs.activation_fn: must be one of"),
+    ({"policy_kwargs": {"net_arch": [64, 0]}}, r"policy_kwargs.net_arch\[1\]"),
+    ({"eval": {"seed": 1}, "seed": 0, "n_envs": 4}, r"eval.seed: must lie outside"),
+    ({"batch_size": 4096, "n_steps": 64, "n_envs": 2}, r"batch_size: must be <= n_steps \* n_envs"),
+    ({"n_envs": True}, r"n_envs: expected an integer"),
+])
+def test_config_validation_errors(data, match):
+    with pytest.raises(TrainConfigError, match=match):
+        validate_config(data)
+
+
+def test_config_defaults_and_meta_ignored():
+    cfg = validate_config({"n_steps": 128, "meta": {"anything": 1}})
+    assert cfg["n_steps"] == 128 and cfg["batch_size"] == DEFAULTS["batch_size"]
+    assert cfg["env"]["maneuver_mix"] == DEFAULTS["env"]["maneuver_mix"]
+    assert "meta" not in cfg
+
+
+# ------------------------------------------------------------------------ training
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    from train.ppo import train
+
+    out = tmp_path_factory.mktemp("ppo_run")
+    res = train(tiny_config(), out, progress=False, command="pytest tiny run")
+    return out, res
+
+
+def test_training_saves_artefacts(trained):
+    out, res = trained
+    assert res["status"] == "completed" and res["num_timesteps"] >= 256
+    for name in ("model.zip", "vecnormalize.pkl", "config.yaml", "best_model.zip",
+                 "best_vecnormalize.pkl", "checkpoints/ppo_128_steps.zip",
+                 "checkpoints/ppo_vecnormalize_128_steps.pkl", "eval/evaluations.npz"):
+        assert (out / name).is_file(), name
+    assert any((out / "tb").rglob("events.out.tfevents.*"))
+    saved = yaml.safe_load((out / "config.yaml").read_text())
+    assert saved["seed"] == 3 and saved["env"]["gamma_min"] == GMIN
+    assert saved["meta"]["command"] == "pytest tiny run"
+    assert saved["meta"]["result"]["num_timesteps"] == res["num_timesteps"]
+    # the saved config is itself a valid training config
+    assert validate_config(saved)["n_steps"] == 64
+    ev = np.load(out / "eval" / "evaluations.npz")
+    assert ev["results"].shape[1] == 3  # T, Y and one random maneuver
+
+
+def test_ppo_supervisor_predicts_like_the_trained_model(trained):
+    from supervisors.ppo import PPOSupervisor
+
+    out, res = trained
+    model = res["model"]
+    vn = model.get_vec_normalize_env()
+    assert vn.obs_rms.count > 100
+    env = FlexBaseEnv(maneuver="Y")
+    obs, _ = env.reset()
+    observations = [obs]
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        obs, *_ = env.step(rng.uniform(0.05, 1.0, 1).astype(np.float32))
+        observations.append(obs)
+    observations = np.asarray(observations)
+    sup = PPOSupervisor.from_dir(out)
+    assert sup.gamma_min == GMIN
+    expected = [action_to_gamma(model.predict(vn.normalize_obs(o), deterministic=True)[0], GMIN)[0]
+                for o in observations]
+    got = [sup.predict(o, deterministic=True)[0][0] for o in observations]
+    np.testing.assert_allclose(got, expected, rtol=1e-5)
+    assert np.all((np.asarray(got) >= GMIN * (1 - 1e-6)) & (np.asarray(got) <= 1.0))
+
+
+def test_resume_continues_step_count(trained, tmp_path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from train.ppo import matching_vecnormalize, train
+
+    out, _ = trained
+    ckpt = out / "checkpoints" / "ppo_128_steps.zip"
+    vn_path = matching_vecnormalize(ckpt)
+    assert vn_path.name == "ppo_vecnormalize_128_steps.pkl"
+    count0 = VecNormalize.load(str(vn_path), _dummy_venv()).obs_rms.count
+    res = train(tiny_config(n_timesteps=384, eval={"freq": 0, "n_random": 0, "seed": 99},
+                            checkpoint_freq=0, tensorboard=False),
+                tmp_path, resume=ckpt, progress=False)
+    assert res["start_timesteps"] == 128
+    assert res["model"].num_timesteps > 128 and res["num_timesteps"] >= 384
+    assert res["model"].get_vec_normalize_env().obs_rms.count > count0  # statistics continued
+    with pytest.raises(FileNotFoundError, match="VecNormalize"):
+        bad = tmp_path / "lonely" / "ppo_64_steps.zip"
+        bad.parent.mkdir()
+        bad.write_bytes(ckpt.read_bytes())
+        train(tiny_config(), tmp_path / "x", resume=bad, progress=False)
+
+
+def _dummy_venv():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from train.wrappers import LogGammaAction
+    return DummyVecEnv([lambda: LogGammaAction(FlexBaseEnv())])
+
+
+def test_interrupt_saves_model(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    from train.ppo import train
+
+    def boom(self, *a, **k):
+        self.num_timesteps = 7
+        raise KeyboardInterrupt
+    monkeypatch.setattr(PPO, "learn", boom)
+    res = train(tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99}, tensorboard=False),
+                tmp_path, progress=False)
+    assert res["status"] == "interrupted"
+    assert (tmp_path / "model.zip").is_file() and (tmp_path / "vecnormalize.pkl").is_file()
+    assert yaml.safe_load((tmp_path / "config.yaml").read_text())["meta"]["result"]["status"] == "interrupted"
+
+
+def test_cli(tmp_path):
+    from train.cli import main
+
+    cfg_path = tmp_path / "tiny.yaml"
+    cfg_path.write_text(yaml.safe_dump(tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99},
+                                                   checkpoint_freq=0, tensorboard=False)))
+    out = tmp_path / "run"
+    rc = main(["--config", str(cfg_path), "--out", str(out), "--seed", "11",
+               "--total-timesteps", "128", "--n-envs", "1", "--no-progress"])
+    assert rc == 0
+    saved = yaml.safe_load((out / "config.yaml").read_text())
+    assert saved["seed"] == 11 and saved["n_envs"] == 1 and saved["n_timesteps"] == 128
+    assert "--seed 11" in saved["meta"]["command"]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("n_stepz: 3\n")
+    assert main(["--config", str(bad), "--out", str(tmp_path / "b"), "--no-progress"]) == 2
+    proc = subprocess.run([sys.executable, "-m", "train", "--help"], capture_output=True, text=True,
+                          cwd=REPO, timeout=60)
+    assert proc.returncode == 0 and "--resume" in proc.stdout

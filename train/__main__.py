@@ -1,0 +1,7 @@
+"""``python -m train``: same as ``flexbase-train``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

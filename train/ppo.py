@@ -1,0 +1,285 @@
+"""Train SB3 PPO on ``FlexBase-v0`` (γ chosen on a log scale) from a validated config.
+
+Output directory (``out``)::
+
+    config.yaml          resolved config (+ ``meta``: command line, seed, versions, result)
+    model.zip            final model (also written on Ctrl-C / an exception)
+    vecnormalize.pkl     its VecNormalize statistics
+    best_model.zip       best model on the validation set (EvalCallback)
+    best_vecnormalize.pkl  the statistics that go with it
+    checkpoints/         ppo_<N>_steps.zip + ppo_vecnormalize_<N>_steps.pkl
+    eval/evaluations.npz EvalCallback log
+    tb/                  TensorBoard logs
+
+``PPOSupervisor.from_dir(out)`` loads ``model.zip`` + ``vecnormalize.pkl`` + ``gamma_min``.
+See :mod:`train.config` for the seeds and why the validation set is disjoint from training.
+"""
+
+from __future__ import annotations
+
+import copy
+import platform
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+from flexbase_env.config import ManeuverConfig, to_dict
+from flexbase_env.env import FlexBaseEnv
+
+from .config import validate_config
+from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
+
+CHECKPOINT_PREFIX = "ppo"
+
+
+# ------------------------------------------------------------------------ envs
+def env_kwargs(cfg: dict) -> dict:
+    """Keyword arguments of ``FlexBaseEnv`` from the config's env section."""
+    e = cfg["env"]
+    kw: dict[str, Any] = dict(copy.deepcopy(e.get("overrides") or {}))
+    kw["law"] = e["law"]
+    kw["weighting"] = e["weighting"]
+    if e.get("random_maneuver") is not None:
+        kw["random_maneuver"] = e["random_maneuver"]
+    return kw
+
+
+def draw_random_maneuvers(seed: int, n: int, random_maneuver=None) -> list[ManeuverConfig]:
+    """``n`` maneuvers of the random generator from the stream ``default_rng(seed)``, exactly as
+    an env seeded with ``seed`` draws them at its first ``n`` resets."""
+    if n <= 0:
+        return []
+    env = FlexBaseEnv(maneuver="random", random_maneuver=random_maneuver)
+    out = []
+    for i in range(n):
+        env.reset(seed=seed if i == 0 else None)
+        m = env.maneuver
+        out.append(ManeuverConfig(name=f"random_{seed}_{i}", payload_mass=m.payload_mass,
+                                  d_m=m.d_m, T_m=m.T_m, robot_initial_deg=m.robot_initial_deg))
+    env.close()
+    return out
+
+
+def validation_maneuvers(cfg: dict) -> list:
+    """T, Y and ``eval.n_random`` random maneuvers drawn with ``eval.seed``."""
+    ev = cfg["eval"]
+    return ["T", "Y"] + draw_random_maneuvers(ev["seed"], ev["n_random"], cfg["env"].get("random_maneuver"))
+
+
+def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:
+    from stable_baselines3.common.monitor import Monitor
+
+    def _init() -> gym.Env:
+        env = FlexBaseEnv(maneuver="T", **env_kwargs(cfg))
+        env = ManeuverMix(env, cfg["env"]["maneuver_mix"], seed=cfg["seed"] + rank)
+        env = LogGammaAction(env, cfg["env"]["gamma_min"])
+        return Monitor(env)
+    return _init
+
+
+def make_train_vec_env(cfg: dict):
+    """``n_envs`` training envs (Dummy- or SubprocVecEnv), env i seeded with ``seed + i``."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [make_train_env_fn(cfg, i) for i in range(cfg["n_envs"])]
+    if cfg["vec_env"] == "subproc" and cfg["n_envs"] > 1:
+        venv = SubprocVecEnv(fns, start_method="spawn" if sys.platform == "darwin" else None)
+    else:
+        venv = DummyVecEnv(fns)
+    venv.seed(cfg["seed"])
+    venv.action_space.seed(cfg["seed"])
+    return venv
+
+
+def make_eval_vec_env(cfg: dict, maneuvers: list):
+    """One env cycling through the validation maneuvers, normalised like training
+    (``training=False``, ``norm_reward=False``; EvalCallback syncs the statistics)."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    def _init():
+        env = FlexBaseEnv(maneuver="T", **env_kwargs(cfg))
+        env = ManeuverCycle(env, maneuvers)
+        env = LogGammaAction(env, cfg["env"]["gamma_min"])
+        return Monitor(env)
+    venv = DummyVecEnv([_init])
+    n = cfg["normalize"]
+    if n["norm_obs"] or n["norm_reward"]:
+        venv = VecNormalize(venv, training=False, norm_obs=n["norm_obs"], norm_reward=False,
+                            clip_obs=n["clip_obs"], gamma=cfg["gamma"])
+    return venv
+
+
+# ------------------------------------------------------------------------ model
+def _schedule(v):
+    if isinstance(v, str) and v.startswith("lin_"):
+        x0 = float(v[4:])
+        return lambda progress_remaining: progress_remaining * x0
+    return float(v)
+
+
+def policy_kwargs(cfg: dict) -> dict:
+    import torch.nn as nn
+
+    acts = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
+    pk = copy.deepcopy(cfg["policy_kwargs"])
+    if "activation_fn" in pk:
+        pk["activation_fn"] = acts[pk["activation_fn"]]
+    if isinstance(pk.get("net_arch"), dict):
+        pk["net_arch"] = dict(pk["net_arch"])
+    return pk
+
+
+def matching_vecnormalize(checkpoint: str | Path) -> Path:
+    """The VecNormalize pickle saved with a model file: ``<p>_<N>_steps.zip`` →
+    ``<p>_vecnormalize_<N>_steps.pkl`` (CheckpointCallback), ``best_model.zip`` →
+    ``best_vecnormalize.pkl``, otherwise ``vecnormalize.pkl`` beside it."""
+    ckpt = Path(checkpoint)
+    m = re.fullmatch(r"(.*)_(\d+)_steps\.zip", ckpt.name)
+    if m:
+        cand = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
+    elif ckpt.name == "best_model.zip":
+        cand = ckpt.with_name("best_vecnormalize.pkl")
+    else:
+        cand = ckpt.with_name("vecnormalize.pkl")
+    return cand
+
+
+def _versions() -> dict:
+    import stable_baselines3
+    import torch
+
+    return {"python": platform.python_version(), "stable_baselines3": str(stable_baselines3.__version__),
+            "torch": str(torch.__version__), "gymnasium": str(gym.__version__),
+            "numpy": str(np.__version__)}
+
+
+def write_config(path: Path, cfg: dict, meta: dict) -> None:
+    data = copy.deepcopy(cfg)
+    data["meta"] = meta
+    tmp = path.with_suffix(".yaml.tmp")
+    with open(tmp, "w") as fh:
+        yaml.safe_dump(data, fh, sort_keys=False)
+    tmp.replace(path)
+
+
+def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progress: bool = True,
+          command: str | None = None, verbose: int = 0) -> dict:
+    """Train PPO with the (validated) config ``cfg`` into ``out``; returns a summary dict.
+
+    ``cfg["n_timesteps"]`` is the TOTAL step budget: on ``resume`` the run continues from the
+    checkpoint's step count (``reset_num_timesteps=False``) up to it.
+    """
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import (BaseCallback, CallbackList, CheckpointCallback,
+                                                    EvalCallback)
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    cfg = validate_config(cfg)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if cfg["torch_threads"] > 0:
+        torch.set_num_threads(cfg["torch_threads"])
+    n_envs = cfg["n_envs"]
+    norm = cfg["normalize"]
+    use_norm = norm["norm_obs"] or norm["norm_reward"]
+
+    meta = {"command": command or " ".join(sys.argv), "seed": cfg["seed"],
+            "gamma_min": cfg["env"]["gamma_min"], "resume": str(resume) if resume else None,
+            "out": str(out), "versions": _versions(),
+            "env_config": to_dict(FlexBaseEnv(**env_kwargs(cfg)).config),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    write_config(out / "config.yaml", cfg, meta)
+
+    venv = make_train_vec_env(cfg)
+    if resume is not None:
+        resume = Path(resume)
+        if not resume.is_file():
+            raise FileNotFoundError(f"--resume: checkpoint not found: {resume}")
+        if use_norm:
+            vn_path = matching_vecnormalize(resume)
+            if not vn_path.is_file():
+                raise FileNotFoundError(f"--resume: no VecNormalize statistics {vn_path} for {resume}")
+            venv = VecNormalize.load(str(vn_path), venv)
+            venv.training = True
+            venv.norm_reward = norm["norm_reward"]
+        model = PPO.load(str(resume), env=venv, device=cfg["device"],
+                         tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None)
+        model.set_random_seed(cfg["seed"])
+    else:
+        if use_norm:
+            venv = VecNormalize(venv, norm_obs=norm["norm_obs"], norm_reward=norm["norm_reward"],
+                                clip_obs=norm["clip_obs"], clip_reward=norm["clip_reward"],
+                                gamma=cfg["gamma"])
+        model = PPO(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
+                    n_steps=cfg["n_steps"], batch_size=cfg["batch_size"], n_epochs=cfg["n_epochs"],
+                    gamma=cfg["gamma"], gae_lambda=cfg["gae_lambda"],
+                    clip_range=_schedule(cfg["clip_range"]), ent_coef=cfg["ent_coef"],
+                    vf_coef=cfg["vf_coef"], max_grad_norm=cfg["max_grad_norm"],
+                    policy_kwargs=policy_kwargs(cfg), seed=cfg["seed"], device=cfg["device"],
+                    tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None,
+                    verbose=verbose)
+        if cfg["init_action"] is not None:
+            # start the policy's mean action at init_action (a = 0 is γ = sqrt(γ_min), which
+            # is unstable on T): with ortho_init the action layer's weights are ~0.01, so the
+            # initial mean is ~ this bias
+            with torch.no_grad():
+                model.policy.action_net.bias.fill_(float(cfg["init_action"]))
+    start_steps = int(model.num_timesteps)
+
+    callbacks: list = []
+    if cfg["checkpoint_freq"] > 0:
+        callbacks.append(CheckpointCallback(
+            save_freq=max(cfg["checkpoint_freq"] // n_envs, 1), save_path=str(out / "checkpoints"),
+            name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True, verbose=verbose))
+    eval_env = None
+    if cfg["eval"]["freq"] > 0:
+        class _SaveBestNorm(BaseCallback):
+            def _on_step(self) -> bool:
+                vn = self.model.get_vec_normalize_env()
+                if vn is not None:
+                    vn.save(str(out / "best_vecnormalize.pkl"))
+                return True
+
+        val = validation_maneuvers(cfg)
+        eval_env = make_eval_vec_env(cfg, val)
+        callbacks.append(EvalCallback(
+            eval_env, n_eval_episodes=len(val), eval_freq=max(cfg["eval"]["freq"] // n_envs, 1),
+            best_model_save_path=str(out), log_path=str(out / "eval"),
+            deterministic=cfg["eval"]["deterministic"], callback_on_new_best=_SaveBestNorm(),
+            verbose=verbose))
+
+    remaining = max(cfg["n_timesteps"] - start_steps, 0)
+    t0 = time.time()
+    status = "completed"
+    try:
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                        reset_num_timesteps=resume is None, progress_bar=progress,
+                        tb_log_name="PPO")
+    except KeyboardInterrupt:
+        status = "interrupted"
+    except BaseException:
+        status = "failed"
+        raise
+    finally:
+        wall = time.time() - t0
+        model.save(str(out / "model.zip"))
+        if use_norm:
+            model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
+        meta["result"] = {"status": status, "num_timesteps": int(model.num_timesteps),
+                          "start_timesteps": start_steps, "wall_time_s": round(wall, 1),
+                          "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        write_config(out / "config.yaml", cfg, meta)
+        venv.close()
+        if eval_env is not None:
+            eval_env.close()
+    return {"out": str(out), "model": model, **meta["result"]}

@@ -1,0 +1,104 @@
+"""Wrappers used for training: the log-scale action → γ map and the maneuver mix / cycle."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from supervisors.gamma_map import GAMMA_MIN, action_to_gamma
+
+#: second entropy word of the mix rng, so it is never the env's own ``default_rng(seed)``
+MIX_SEED_TAG = 0x4D4958  # "MIX"
+MANEUVER_NAMES = ("T", "Y", "random")
+
+
+class LogGammaAction(gym.ActionWrapper):
+    """The policy acts in a ∈ [−1, 1]; the env receives γ = γ_min ** ((1 − a)/2)
+    (:func:`supervisors.gamma_map.action_to_gamma`; a = −1 → γ_min, a = 1 → 1)."""
+
+    def __init__(self, env: gym.Env, gamma_min: float = GAMMA_MIN) -> None:
+        super().__init__(env)
+        action_to_gamma(0.0, gamma_min)  # validates gamma_min
+        self.gamma_min = float(gamma_min)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def action(self, action):
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        return action_to_gamma(a, self.gamma_min).astype(np.float32)
+
+
+class ManeuverMix(gym.Wrapper):
+    """At every reset, pick the episode's maneuver from ``mix`` (name → probability, names in
+    ``"T"``, ``"Y"``, ``"random"``) with the wrapper's own rng and pass it to the env as
+    ``reset(options={"maneuver": name})``. ``"random"`` maneuvers are drawn by the env's
+    ``np_random`` (seeded at the first ``reset(seed=...)``).
+
+    The rng is ``default_rng([seed, MIX_SEED_TAG])`` from the constructor's ``seed``, and is
+    re-seeded the same way whenever ``reset`` gets a seed. An explicit
+    ``options={"maneuver": ...}`` passed to ``reset`` wins over the mix. The last choice is in
+    ``info["maneuver_choice"]``.
+    """
+
+    def __init__(self, env: gym.Env, mix: Mapping[str, float], seed: int | None = None) -> None:
+        super().__init__(env)
+        if not isinstance(mix, Mapping) or not mix:
+            raise ValueError(f"mix: expected a non-empty mapping of {list(MANEUVER_NAMES)} to "
+                             f"probabilities, got {mix!r}")
+        names, probs = [], []
+        for k, p in mix.items():
+            if k not in MANEUVER_NAMES:
+                raise ValueError(f"mix: unknown maneuver {k!r}; allowed are {list(MANEUVER_NAMES)}")
+            p = float(p)
+            if not np.isfinite(p) or p < 0:
+                raise ValueError(f"mix.{k}: probability must be finite and >= 0, got {p!r}")
+            names.append(k)
+            probs.append(p)
+        total = sum(probs)
+        if total <= 0:
+            raise ValueError(f"mix: probabilities must not all be zero, got {dict(mix)!r}")
+        self.names = tuple(names)
+        self.probs = np.asarray(probs) / total
+        self._rng = self._make_rng(seed)
+        self.last_choice: str | None = None
+
+    @staticmethod
+    def _make_rng(seed: int | None) -> np.random.Generator:
+        return np.random.default_rng(None if seed is None else [int(seed), MIX_SEED_TAG])
+
+    def choose(self) -> str:
+        return self.names[int(self._rng.choice(len(self.names), p=self.probs))]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = self._make_rng(seed)
+        opts = dict(options or {})
+        if "maneuver" not in opts:
+            opts["maneuver"] = self.choose()
+        self.last_choice = opts["maneuver"] if isinstance(opts["maneuver"], str) else "custom"
+        obs, info = self.env.reset(seed=seed, options=opts)
+        info["maneuver_choice"] = self.last_choice
+        return obs, info
+
+
+class ManeuverCycle(gym.Wrapper):
+    """Cycle through a fixed list of maneuvers (names, mappings or ``ManeuverConfig``), one per
+    reset: the validation set of EvalCallback. Over any ``len(maneuvers)`` consecutive episodes
+    every maneuver is run exactly once, whatever the starting point."""
+
+    def __init__(self, env: gym.Env, maneuvers: Sequence[Any]) -> None:
+        super().__init__(env)
+        if not maneuvers:
+            raise ValueError("maneuvers: expected a non-empty list")
+        self.maneuvers = list(maneuvers)
+        self._i = 0
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        opts = dict(options or {})
+        if "maneuver" not in opts:
+            opts["maneuver"] = self.maneuvers[self._i % len(self.maneuvers)]
+            self._i += 1
+        return self.env.reset(seed=seed, options=opts)
