@@ -93,8 +93,8 @@ class PPOSupervisor(Supervisor):
 
     @classmethod
     def from_dir(cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any) -> "PPOSupervisor":
-        """Load ``model.zip`` (or ``best_model.zip``; ``prefer_best`` swaps the order),
-        ``vecnormalize.pkl`` if present and ``gamma_min`` from ``config.yaml`` if present
+        """Load ``model.zip`` (or ``best_model.zip``; ``prefer_best`` swaps the order), the
+        matching ``vecnormalize.pkl`` (``best_vecnormalize.pkl`` for the best model) if present and ``gamma_min`` from ``config.yaml`` if present
         (top-level key, or one level down, e.g. ``env: {gamma_min: ...}``). ``kwargs``
         override these and go to ``__init__``.
         """
@@ -107,8 +107,10 @@ class PPOSupervisor(Supervisor):
         model = next((run_dir / n for n in names if (run_dir / n).is_file()), None)
         if model is None:
             raise FileNotFoundError(f"no {' or '.join(names)} in {run_dir}")
-        vn = run_dir / "vecnormalize.pkl"
-        kwargs.setdefault("vecnormalize_path", vn if vn.is_file() else None)
+        # statistics saved with the model chosen: best_model.zip pairs with best_vecnormalize.pkl
+        stem = "best_vecnormalize.pkl" if model.name == "best_model.zip" else "vecnormalize.pkl"
+        vn = next((run_dir / n for n in (stem, "vecnormalize.pkl") if (run_dir / n).is_file()), None)
+        kwargs.setdefault("vecnormalize_path", vn)
         gmin = _gamma_min_from_config(run_dir / "config.yaml")
         if gmin is not None:
             kwargs.setdefault("gamma_min", gmin)

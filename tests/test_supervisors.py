@@ -305,6 +305,24 @@ def test_ppo_from_dir_and_config_gamma_min(tmp_path, tiny_ppo):
     np.testing.assert_allclose(lin.predict(obs)[0][:, 0], (np.clip(a[:, 0], -1, 1) + 1) / 2, rtol=1e-5)
 
 
+def test_ppo_from_dir_pairs_best_model_with_its_statistics(tmp_path, tiny_ppo):
+    from supervisors import PPOSupervisor
+
+    d, _, _ = tiny_ppo
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("model.zip", "best_model.zip"):
+        (run / name).write_bytes((d / "model.zip").read_bytes())
+    for name in ("vecnormalize.pkl", "best_vecnormalize.pkl"):
+        (run / name).write_bytes((d / "vecnormalize.pkl").read_bytes())
+    assert PPOSupervisor.from_dir(run).vecnormalize_path.name == "vecnormalize.pkl"
+    best = PPOSupervisor.from_dir(run, prefer_best=True)
+    assert best.model_path.name == "best_model.zip"
+    assert best.vecnormalize_path.name == "best_vecnormalize.pkl"
+    (run / "best_vecnormalize.pkl").unlink()  # older runs: fall back to the final statistics
+    assert PPOSupervisor.from_dir(run, prefer_best=True).vecnormalize_path.name == "vecnormalize.pkl"
+
+
 def test_ppo_errors(tmp_path, tiny_ppo):
     from supervisors import PPOSupervisor
 
