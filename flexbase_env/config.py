@@ -213,11 +213,13 @@ class RandomManeuverConfig:
 @dataclass(frozen=True)
 class RewardConfig:
     """Default reward: r = −w_E E_f/Ē_f,baseline − w_θ Σ_i max(0, |θ̇_i|/θ̇_max − 1)²,
-    and on an instability termination −w_term · (remaining steps)."""
+    and on an instability termination −w_term · (remaining steps). ``baseline_subtract``
+    replaces E_f by E_f − E_f,baseline(t) (same optimum, return independent of the maneuver)."""
 
     energy_weight: float = _num(1.0, 0.0)
     speed_weight: float = _num(10.0, 0.0)
     termination_weight: float = _num(5.0, 0.0)
+    baseline_subtract: bool = False
 
 
 @dataclass(frozen=True)

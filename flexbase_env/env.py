@@ -24,7 +24,7 @@ from .simulator import NON_FINITE, OK, STATUS_NAMES, episode_params, reset_diagn
 from .simulator import fill_observation, step as _step
 from .task import Reward
 
-_BASELINE_CACHE: dict[bytes, float] = {}
+_BASELINE_CACHE: dict[bytes, tuple[float, np.ndarray]] = {}
 _BASELINE_CACHE_MAX = 512
 
 
@@ -71,7 +71,10 @@ class FlexBaseEnv(gym.Env):
     cached). On an instability termination −w_term·(remaining steps) is added, so that ending
     an episode early never pays. Defaults w_E = 1, w_θ = 10, w_term = 5 (``reward`` in the
     config). ``info`` carries every term (``reward_energy``, ``reward_speed``,
-    ``reward_termination``).
+    ``reward_termination``). With ``reward.baseline_subtract: true`` the energy term uses
+    E_f(t) − E_f,base(t) (the baseline run at the same step) instead of E_f(t): the return
+    changes by a per-maneuver constant, so the optimal policy is the same, but returns no longer
+    vary with the maneuver's difficulty (lower-variance learning signal).
 
     ## Starting State
 
@@ -140,6 +143,8 @@ class FlexBaseEnv(gym.Env):
         self._x = np.zeros(10)
         self._x_prev = np.zeros(10)
         self._diag_prev = np.zeros(N_DIAG)
+        self._ef_ref = 1.0
+        self._ef_offset: np.ndarray | None = None
         self.maneuver: ManeuverConfig | None = None
         self.model: FlexBaseModel | None = None
         self.prm: np.ndarray | None = None
@@ -161,24 +166,29 @@ class FlexBaseEnv(gym.Env):
 
     def baseline_mean_energy(self) -> float:
         """Time-mean E_f of the baseline law (u = 0) on the current maneuver (cached)."""
+        return self._baseline_run()[0]
+
+    def _baseline_run(self) -> tuple[float, np.ndarray]:
+        """(time-mean E_f, E_f history) of the baseline law on the current maneuver, cached per
+        parameter vector: one compiled fixed-γ episode (a few ms) per new maneuver."""
         prm = self.prm.copy()
         prm[P_LAW] = 0.0  # baseline
         key = prm.tobytes() + np.float64(self._n_steps).tobytes()
-        ref = _BASELINE_CACHE.get(key)
-        if ref is None:
-            x = self.model.reference_configuration
-            x = np.concatenate([x, np.zeros(5)])
+        hit = _BASELINE_CACHE.get(key)
+        if hit is None:
+            x = np.concatenate([self.model.reference_configuration, np.zeros(5)])
             hist = np.zeros((self._n_steps, N_DIAG))
-            k, st = run_episode(prm, x, self._n_steps, 0.0, np.inf, -1.0, hist)
+            k, _st = run_episode(prm, x, self._n_steps, 0.0, np.inf, -1.0, hist)
             ef = hist[:k, D_EF]
-            ef = ef[np.isfinite(ef)]  # a diverging baseline (unreachable maneuver): its finite part
+            ef = np.where(np.isfinite(ef), ef, 0.0)  # a diverging baseline (unreachable maneuver)
+            ef = np.concatenate([ef, np.full(self._n_steps - k, ef[-1] if k else 0.0)])
             ref = float(np.mean(ef)) if ef.size else 0.0
             if not np.isfinite(ref) or ref <= 1e-12:
                 ref = 1e-12  # no motion (d_m = 0): avoid dividing by 0
             if len(_BASELINE_CACHE) >= _BASELINE_CACHE_MAX:
                 _BASELINE_CACHE.clear()
-            _BASELINE_CACHE[key] = ref
-        return ref
+            hit = _BASELINE_CACHE[key] = (ref, ef)
+        return hit
 
     @property
     def time(self) -> float:
@@ -215,7 +225,8 @@ class FlexBaseEnv(gym.Env):
         self._k = 0
         self._x[:5] = self.model.reference_configuration
         self._x[5:] = 0.0
-        self._ef_ref = self.baseline_mean_energy()
+        self._ef_ref, ef_base = self._baseline_run()
+        self._ef_offset = ef_base if self.config.reward.baseline_subtract else None
         reset_diagnostics(self.prm, self._x, self._diag)
         fill_observation(self.prm, self._x, self._diag, self._ef_ref, self._obs)
         self._ee_trace = [self.model.ee_position_inertial(self._x[:5])]
@@ -249,7 +260,8 @@ class FlexBaseEnv(gym.Env):
         fill_observation(self.prm, self._x, d, self._ef_ref, self._obs)
         terminated = status != OK
         truncated = (not terminated) and self._k >= self._n_steps
-        r_e, r_s, r_t = self.reward_fn(d[D_EF] / self._ef_ref, self._x[7:10], self._thd_limit,
+        ef = d[D_EF] if self._ef_offset is None else d[D_EF] - self._ef_offset[self._k - 1]
+        r_e, r_s, r_t = self.reward_fn(ef / self._ef_ref, self._x[7:10], self._thd_limit,
                                        self._n_steps - self._k if terminated else 0)
         info = {
             "t": self._k * self.config.dt,

@@ -347,3 +347,12 @@ def test_to_dict_round_trip():
         assert from_dict(cls, to_dict(obj)) == obj
     m = FlexBaseModel(payload_mass=0.0)
     assert np.all(np.isfinite(m.omega))
+
+
+def test_shipped_defaults_equal_the_dataclass_defaults():
+    """A mapping passed as ``config=`` is completed with the dataclass defaults, YAML files with
+    the same keys: both must agree, or the env would behave differently by how it was built."""
+    from flexbase_env.config import EnvConfig, RandomManeuverConfig, from_dict, load_yaml
+
+    assert from_dict(EnvConfig, load_yaml("env/default.yaml")) == EnvConfig()
+    assert from_dict(RandomManeuverConfig, load_yaml("maneuvers/random.yaml")) == RandomManeuverConfig()

@@ -360,3 +360,37 @@ def test_non_finite_termination_info_finite():
     # the observation describes the same (restored) state as info (entries clipped to ±1e6)
     ef = np.clip(last["base_energy"] / info0["baseline_mean_energy"], -1e6, 1e6)
     assert obs[-1][O.BASE_ENERGY] == np.float32(ef)
+
+
+def test_baseline_subtracted_reward_is_zero_for_the_baseline_and_shifts_by_a_constant():
+    """With reward.baseline_subtract the energy term is −(E_f − E_f,base(t))/Ē_f,base: zero at
+    every step for the baseline law itself, and for any other law the return differs from the
+    default one by the (γ-independent) baseline return."""
+    import gymnasium as gym
+
+    sub = {"reward": {"baseline_subtract": True}}
+    env = gym.make("FlexBase-v0", maneuver="Y", law="baseline", config=sub)
+    env.reset(seed=0)
+    terms = []
+    while True:
+        _, _, te, tr, info = env.step([0.3])
+        terms.append(info["reward_energy"])
+        if te or tr:
+            break
+    assert len(terms) == env.unwrapped.n_steps
+    np.testing.assert_array_equal(terms, 0.0)
+
+    def energy_return(config, gamma):
+        e = gym.make("FlexBase-v0", maneuver="Y", law="gpm", weighting="W1", config=config)
+        e.reset(seed=0)
+        total = 0.0
+        while True:
+            _, _, te, tr, info = e.step([gamma])
+            total += info["reward_energy"]
+            if te or tr:
+                return total
+
+    n = env.unwrapped.n_steps  # the default baseline return is −n (E_f / its own mean, summed)
+    for g in (0.05, 1.0):
+        shift = energy_return(sub, g) - energy_return(None, g)
+        assert shift == pytest.approx(n, rel=1e-9)

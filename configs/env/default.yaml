@@ -14,3 +14,4 @@ reward:
   energy_weight: 1.0          # w_E
   speed_weight: 10.0          # w_theta
   termination_weight: 5.0     # w_term, per remaining step
+  baseline_subtract: false    # energy term E_f - E_f,baseline(t) instead of E_f (same optimum)
