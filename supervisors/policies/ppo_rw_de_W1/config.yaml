@@ -9,10 +9,11 @@ env:
   overrides:
     reward:
       speed_weight: 100.0
+      baseline_subtract: true
   random_maneuver: null
 n_envs: 4
 vec_env: dummy
-n_timesteps: 1500000
+n_timesteps: 1000000
 policy: MlpPolicy
 policy_kwargs:
   net_arch:
@@ -22,11 +23,11 @@ policy_kwargs:
   log_std_init: -2.5
   ortho_init: true
 init_action: 0.8
-learning_rate: lin_3.0e-4
-n_steps: 1024
+learning_rate: lin_1.0e-4
+n_steps: 2048
 batch_size: 256
 gamma: 0.995
-gae_lambda: 0.95
+gae_lambda: 0.98
 ent_coef: 0.0
 vf_coef: 0.5
 max_grad_norm: 0.5
@@ -39,21 +40,21 @@ normalize:
   clip_reward: 10.0
 seed: 0
 eval:
-  freq: 50000
+  freq: 25000
   n_random: 8
   seed: 1000
   deterministic: true
-checkpoint_freq: 100000
-tensorboard: true
+checkpoint_freq: 50000
+tensorboard: false
 torch_threads: 1
 device: cpu
 meta:
-  command: flexbase-train --config configs/train/ppo.yaml --out /tmp/runs/final --seed
-    0
+  command: flexbase-train --config configs/train/ppo.yaml --out /tmp/exp/runs/repro
+    --seed 0 --no-progress
   seed: 0
   gamma_min: 1.0e-05
   resume: null
-  out: /tmp/runs/final
+  out: /tmp/exp/runs/repro
   versions:
     python: 3.11.7
     stable_baselines3: 2.9.2
@@ -76,16 +77,11 @@ meta:
       energy_weight: 1.0
       speed_weight: 100.0
       termination_weight: 5.0
-  started: '2026-12-13T13:10:46'
+      baseline_subtract: true
+  started: '2026-12-13T13:36:33'
   result:
     status: completed
-    num_timesteps: 1503232
+    num_timesteps: 1007616
     start_timesteps: 0
-    wall_time_s: 508.7
-    finished: '2026-12-13T13:19:16'
-  shipped:
-    model.zip: best_model.zip of the run (EvalCallback best on the validation set)
-    vecnormalize.pkl: best_vecnormalize.pkl of the run (statistics saved with that
-      model)
-    num_timesteps: 200000
-    validation_mean_reward: -674.6
+    wall_time_s: 432.3
+    finished: '2026-12-13T13:43:47'
