@@ -31,22 +31,32 @@ def ee_relative(prm, theta):
 
 
 @njit(**_JIT)
-def jacobian_terms(prm, theta, thetad, J, Jdqd):
-    """J (2x3) and the drift J̇θ̇ (2) of the relative end-effector position."""
+def _links(prm, theta, thetad):
+    """a_i cos ψ_i, a_i sin ψ_i and ψ̇_i of the three robot links (ψ_i = θ1 + … + θi)."""
     ca = np.empty(3)
     sa = np.empty(3)
+    w = np.empty(3)
     psi = 0.0
     psid = 0.0
-    Jdqd[0] = 0.0
-    Jdqd[1] = 0.0
     for i in range(3):
         psi += theta[i]
         psid += thetad[i]
         a = prm[P_LEN + 2 + i]
         ca[i] = a * np.cos(psi)
         sa[i] = a * np.sin(psi)
-        Jdqd[0] -= ca[i] * psid * psid
-        Jdqd[1] -= sa[i] * psid * psid
+        w[i] = psid
+    return ca, sa, w
+
+
+@njit(**_JIT)
+def jacobian_terms(prm, theta, thetad, J, Jdqd):
+    """J (2x3) and the drift J̇θ̇ (2) of the relative end-effector position."""
+    ca, sa, w = _links(prm, theta, thetad)
+    Jdqd[0] = 0.0
+    Jdqd[1] = 0.0
+    for i in range(3):
+        Jdqd[0] -= ca[i] * w[i] * w[i]
+        Jdqd[1] -= sa[i] * w[i] * w[i]
     for j in range(3):
         jx = 0.0
         jy = 0.0
@@ -60,18 +70,7 @@ def jacobian_terms(prm, theta, thetad, J, Jdqd):
 @njit(**_JIT)
 def jacobian_rate(prm, theta, thetad, Jd):
     """J̇ (2x3)."""
-    psi = 0.0
-    psid = 0.0
-    ca = np.empty(3)
-    sa = np.empty(3)
-    w = np.empty(3)
-    for i in range(3):
-        psi += theta[i]
-        psid += thetad[i]
-        a = prm[P_LEN + 2 + i]
-        ca[i] = a * np.cos(psi)
-        sa[i] = a * np.sin(psi)
-        w[i] = psid
+    ca, sa, w = _links(prm, theta, thetad)
     for j in range(3):
         jx = 0.0
         jy = 0.0

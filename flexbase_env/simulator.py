@@ -63,14 +63,21 @@ def desired_relative(prm, t, xd):
 
 
 @njit(cache=True, nogil=True)
-def _measure(prm, x, t, diag):
-    """Diagnostics of the state x at time t (end of a step): E_f, E_tot, errors, ‖B‖, σ_min."""
-    q = x[:N]
-    qd = x[N:]
+def _chain(prm, q, qd):
+    """M(q), h(q, q̇), g(q) as new arrays."""
     M = np.empty((N, N))
     h = np.empty(N)
     g = np.empty(N)
     chain_terms(prm, q, qd, M, h, g)
+    return M, h, g
+
+
+@njit(cache=True, nogil=True)
+def _measure(prm, x, t, diag):
+    """Diagnostics of the state x at time t (end of a step): E_f, E_tot, errors, ‖B‖, σ_min."""
+    q = x[:N]
+    qd = x[N:]
+    M, h, g = _chain(prm, q, qd)
     diag[D_EF] = base_energy(prm, q, qd, M)
     diag[D_ETOT] = total_energy(prm, q, qd, M)
     # tracking errors (eq. 123): desired = nominal base + commanded relative path
@@ -158,10 +165,7 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
     t = k * dt
     q = x[:N]
     qd = x[N:]
-    M = np.empty((N, N))
-    h = np.empty(N)
-    g = np.empty(N)
-    chain_terms(prm, q, qd, M, h, g)
+    M, h, g = _chain(prm, q, qd)
     xdd = np.empty(2)
     command(prm, t, xdd)
     lo = np.empty(N_LAW_OUT)
