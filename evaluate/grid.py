@@ -65,28 +65,17 @@ class SupervisorUnavailable(RuntimeError):
 
 
 # ------------------------------------------------------------------------------ maneuvers
-def initial_ee_position() -> np.ndarray:
-    """The model's initial end-effector position in {X0} (the random maneuvers start there)."""
-    from flexbase_env.model import FlexBaseModel
-
-    mdl = FlexBaseModel()
-    return np.asarray(mdl.ee_position_relative(mdl.theta_initial), dtype=float)
-
-
 def random_maneuvers(n: int, seed: int = DEFAULT_RANDOM_SEED) -> list[ManeuverConfig]:
-    """``n`` random maneuvers drawn in sequence from ``numpy.random.default_rng(seed)`` with
-    :func:`flexbase_env.maneuver.random_maneuver`, named ``random_01`` … (the first k of
-    ``random:N`` are those of ``random:k``). The default seed 2026 is reserved for evaluation:
-    training uses other seeds."""
-    from flexbase_env.maneuver import random_maneuver
+    """``n`` random maneuvers of :func:`flexbase_env.maneuver.random_maneuvers` (seeded stream
+    ``default_rng(seed)``), named ``random_01`` … (the first k of ``random:N`` are those of
+    ``random:k``). The default seed 2026 is reserved for evaluation: training uses other seeds."""
+    from flexbase_env.maneuver import random_maneuvers as draw
 
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {n!r}")
-    rng = np.random.default_rng(seed)
-    x0 = initial_ee_position()
     width = max(2, len(str(n)))
-    return [dataclasses.replace(random_maneuver(rng, x0), name=f"random_{i + 1:0{width}d}")
-            for i in range(n)]
+    return [dataclasses.replace(m, name=f"random_{i + 1:0{width}d}")
+            for i, m in enumerate(draw(n, seed))]
 
 
 def resolve_maneuvers(specs: Iterable[Any], seed: int = DEFAULT_RANDOM_SEED) -> list[ManeuverConfig]:

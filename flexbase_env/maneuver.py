@@ -58,6 +58,27 @@ def random_maneuver(rng: np.random.Generator, x0: np.ndarray,
                       f"after {_MAX_DRAWS} draws (check distance and direction_deg)")
 
 
+def initial_ee_position(model_config=None) -> np.ndarray:
+    """End-effector position in {X0} at the model's initial robot pose (where random maneuvers
+    start); ``model_config`` as for :class:`~flexbase_env.model.FlexBaseModel`."""
+    from .model import FlexBaseModel
+
+    mdl = FlexBaseModel(model_config)
+    return np.asarray(mdl.ee_position_relative(mdl.theta_initial), dtype=float)
+
+
+def random_maneuvers(n: int, seed: int, cfg: RandomManeuverConfig | Mapping | None = None,
+                     model_config=None) -> list[ManeuverConfig]:
+    """The first ``n`` draws of :func:`random_maneuver` from ``numpy.random.default_rng(seed)``:
+    the maneuvers an env made with ``maneuver="random"`` plays at its first ``n`` resets after
+    ``reset(seed=seed)`` (Gymnasium seeds ``np_random`` the same way). All are named ``"random"``;
+    callers rename them."""
+    rng = np.random.default_rng(seed)
+    x0 = initial_ee_position(model_config)
+    rcfg = load_random_config(cfg)
+    return [random_maneuver(rng, x0, rcfg) for _ in range(n)]
+
+
 def resolve_maneuver(spec: Any, rng: np.random.Generator | None = None, x0=None,
                      random_cfg: RandomManeuverConfig | Mapping | None = None) -> ManeuverConfig:
     """A :class:`ManeuverConfig` from ``"T"``, ``"Y"``, ``"random"`` (needs rng and x0), a mapping

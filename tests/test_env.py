@@ -394,3 +394,17 @@ def test_baseline_subtracted_reward_is_zero_for_the_baseline_and_shifts_by_a_con
     for g in (0.05, 1.0):
         shift = energy_return(sub, g) - energy_return(None, g)
         assert shift == pytest.approx(n, rel=1e-9)
+
+
+def test_random_maneuvers_are_the_envs_draws_after_a_seeded_reset():
+    """maneuver.random_maneuvers(n, seed) is what training and evaluation use to name a seeded
+    set: it must equal what a ``maneuver="random"`` env plays after ``reset(seed=seed)``."""
+    from flexbase_env.maneuver import random_maneuvers
+
+    env = gym.make("FlexBase-v0", maneuver="random")
+    played = []
+    for i in range(4):
+        env.reset(seed=123 if i == 0 else None)
+        played.append(env.unwrapped.maneuver)
+    assert random_maneuvers(4, 123) == played
+    assert random_maneuvers(4, 124) != played

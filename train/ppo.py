@@ -18,6 +18,7 @@ See :mod:`train.config` for the seeds and why the validation set is disjoint fro
 from __future__ import annotations
 
 import copy
+import dataclasses
 import platform
 import re
 import sys
@@ -32,6 +33,7 @@ import yaml
 import flexbase_env  # noqa: F401  (registers FlexBase-v0)
 from flexbase_env.config import ManeuverConfig, to_dict
 from flexbase_env.env import FlexBaseEnv
+from flexbase_env.maneuver import random_maneuvers
 
 from .config import validate_config
 from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
@@ -53,18 +55,9 @@ def env_kwargs(cfg: dict) -> dict:
 
 def draw_random_maneuvers(seed: int, n: int, random_maneuver=None) -> list[ManeuverConfig]:
     """``n`` maneuvers of the random generator from the stream ``default_rng(seed)``, exactly as
-    an env seeded with ``seed`` draws them at its first ``n`` resets."""
-    if n <= 0:
-        return []
-    env = FlexBaseEnv(maneuver="random", random_maneuver=random_maneuver)
-    out = []
-    for i in range(n):
-        env.reset(seed=seed if i == 0 else None)
-        m = env.maneuver
-        out.append(ManeuverConfig(name=f"random_{seed}_{i}", payload_mass=m.payload_mass,
-                                  d_m=m.d_m, T_m=m.T_m, robot_initial_deg=m.robot_initial_deg))
-    env.close()
-    return out
+    an env seeded with ``seed`` draws them at its first ``n`` resets, named ``random_<seed>_<i>``."""
+    return [dataclasses.replace(m, name=f"random_{seed}_{i}")
+            for i, m in enumerate(random_maneuvers(n, seed, random_maneuver))]
 
 
 def validation_maneuvers(cfg: dict) -> list:
