@@ -164,10 +164,6 @@ class FlexBaseEnv(gym.Env):
             self._models[key] = mdl
         return mdl
 
-    def baseline_mean_energy(self) -> float:
-        """Time-mean E_f of the baseline law (u = 0) on the current maneuver (cached)."""
-        return self._baseline_run()[0]
-
     def _baseline_run(self) -> tuple[float, np.ndarray]:
         """(time-mean E_f, E_f history) of the baseline law on the current maneuver, cached per
         parameter vector: one compiled fixed-γ episode (a few ms) per new maneuver."""

@@ -20,8 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-THESIS_GAMMAS = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
-FUZZY_CASES = ("fuzzy_case1", "fuzzy_case2", "fuzzy_case3", "fuzzy_case4")
+from evaluate.study import THESIS_GAMMAS
+from supervisors.fuzzy import CASES
+
+FUZZY_CASES = tuple(f"fuzzy_{c}" for c in CASES)
 TEST_SEED = 777
 
 
@@ -37,11 +39,8 @@ def run_grid(policy_dir: str | Path, seed: int = TEST_SEED, n_random: int = 20,
 
     from .ppo import draw_random_maneuvers
 
-    kw = {}
-    best_vn = Path(policy_dir) / "best_vecnormalize.pkl"
-    if prefer_best and best_vn.is_file():
-        kw["vecnormalize_path"] = best_vn  # the statistics saved with best_model.zip
-    sups = {"PPO": PPOSupervisor.from_dir(policy_dir, prefer_best=prefer_best, **kw)}
+    # from_dir pairs best_model.zip with best_vecnormalize.pkl itself
+    sups = {"PPO": PPOSupervisor.from_dir(policy_dir, prefer_best=prefer_best)}
     for g in THESIS_GAMMAS:
         sups[f"fixed {g:g}"] = FixedGamma(g)
     for c in FUZZY_CASES:
