@@ -382,23 +382,14 @@ def _supervisor_for(resolved: Mapping[str, Any]):
     return sup
 
 
-_CONFIG_CACHE: dict[str, tuple] = {}
-
-
 def _configs_for(resolved: Mapping[str, Any]) -> tuple:
+    """The env, model and random-maneuver configs a resolved spec was keyed on (≈ 0.7 ms)."""
     from flexbase_env.config import EnvConfig, ModelConfig
     from flexbase_env.maneuver import load_random_config
 
-    ck = _digest([resolved["env_config"], resolved["model_config"]])
-    hit = _CONFIG_CACHE.get(ck)
-    if hit is None:
-        if len(_CONFIG_CACHE) > 64:
-            _CONFIG_CACHE.clear()
-        hit = (from_dict(EnvConfig, resolved["env_config"], "env"),
-               from_dict(ModelConfig, resolved["model_config"], "model"),
-               load_random_config())
-        _CONFIG_CACHE[ck] = hit
-    return hit
+    return (from_dict(EnvConfig, resolved["env_config"], "env"),
+            from_dict(ModelConfig, resolved["model_config"], "model"),
+            load_random_config())
 
 
 def _round_list(a: np.ndarray) -> list:
