@@ -182,10 +182,13 @@ class ModelConfig:
 @dataclass(frozen=True)
 class ManeuverConfig:
     """A point-to-point maneuver (eq. 126): move the end-effector by ``d_m`` (in {X0}) in
-    ``T_m`` seconds carrying ``payload_mass``; optional start configuration of the robot."""
+    ``T_m`` seconds carrying ``payload_mass`` (centre of mass at the end-effector) of rotational
+    inertia ``payload_inertia`` about the end-effector (App. B's I_z4; 0 = the concentrated
+    mass of §5); optional start configuration of the robot."""
 
     name: str = "custom"
     payload_mass: float = _num(0.0, 0.0)
+    payload_inertia: float = _num(0.0, 0.0)
     d_m: tuple[float, ...] = field(default=(0.0, 0.0), metadata=_rng(-4.0, 4.0, length=2))
     T_m: float = _num(3.0, 0.0, 600.0, lo_open=True)
     robot_initial_deg: typing.Optional[tuple[float, ...]] = field(
@@ -229,6 +232,7 @@ class EnvConfig:
     law: str = field(default="rw_de", metadata=_rng(choices=("baseline", "gpm", "mm1", "rpa_de", "rw_de")))
     weighting: str = field(default="W1", metadata=_rng(choices=("W1", "W2", "W3")))
     dt: float = _num(0.01, 0.0, 1.0, lo_open=True)
+    control_dt: typing.Optional[float] = field(default=None, metadata=_rng(0.0, 1.0, lo_open=True))
     substeps: int = _num(4, 1, 1000)
     duration_factor: float = _num(2.0, 1.0, 100.0)
     joint_speed_limit_deg_s: float = _num(135.0, 0.0, 10000.0, lo_open=True)
@@ -237,11 +241,29 @@ class EnvConfig:
     pinv_rtol: float = _num(1e-8, 0.0, 1.0)
     b_rtol: float = _num(1e-9, 0.0, 1.0)
     w3_ratio_max: float = _num(0.999, 0.0, 1.0, lo_open=True, hi_open=True)
+    wrench_metric: str = field(default="joint", metadata=_rng(choices=("joint", "modal")))
+    modal_mass: str = field(default="structure", metadata=_rng(choices=("structure", "coupled")))
     reward: RewardConfig = field(default_factory=RewardConfig)
 
+    @property
+    def control_period(self) -> float:
+        """Δt of the redundancy law (s): ``control_dt``, or ``dt`` when it is not set."""
+        return self.dt if self.control_dt is None else self.control_dt
+
+    @property
+    def control_periods_per_step(self) -> int:
+        """n with dt = n·control_dt (control periods per env step, γ held over them)."""
+        return max(1, int(round(self.dt / self.control_period)))
+
     def _check(self, path: str) -> None:
+        pre = path + "." if path else ""
+        if self.control_dt is not None:
+            n = self.dt / self.control_dt
+            if self.control_dt > self.dt or abs(n - round(n)) > 1e-9 * n:
+                raise ConfigError(
+                    f"{pre}control_dt: must divide dt ({self.dt}) into an integer number of "
+                    f"control periods (dt = n*control_dt, n >= 1), got {self.control_dt}")
         if self.hard_speed_limit_deg_s < self.joint_speed_limit_deg_s:
-            pre = path + "." if path else ""
             raise ConfigError(
                 f"{pre}hard_speed_limit_deg_s: must be >= joint_speed_limit_deg_s "
                 f"({self.joint_speed_limit_deg_s}), got {self.hard_speed_limit_deg_s}")

@@ -19,7 +19,9 @@ from .config import (
 )
 from .maneuver import load_random_config, resolve_maneuver
 from .model import FlexBaseModel
-from .params import D_BNORM, D_EF, D_ERR, D_GAMMA, D_SIGMA, D_TAU, D_THDD, D_U, N_DIAG, P_LAW
+from .params import (
+    D_BNORM, D_EF, D_ERR, D_GAMMA, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, P_LAW,
+)
 from .simulator import NON_FINITE, OK, STATUS_NAMES, episode_params, reset_diagnostics, run_episode
 from .simulator import fill_observation, step as _step
 from .task import Reward
@@ -33,7 +35,9 @@ class FlexBaseEnv(gym.Env):
     test model (§5). The end-effector follows a commanded point-to-point maneuver (eq. 126) in the
     robot-base frame {X0}; the robot's one degree of redundancy is resolved *inside* the env by a
     redundancy law of Table III that blends base-energy dissipation with robot-speed
-    stabilisation through the weight γ. The agent chooses γ at every sampling period.
+    stabilisation through the weight γ. The agent chooses γ at every env step ``dt``; the law runs
+    every ``control_dt`` (its sampling time Δt, eqs. 103, 111, 117; default ``dt``), dt = n·control_dt,
+    γ held over the n control periods (like MuJoCo's frame_skip).
 
     ## Action Space
 
@@ -57,12 +61,15 @@ class FlexBaseEnv(gym.Env):
     | 8-9   | base deflection rate ṗ                                 | rad/s  |
     | 10    | base energy E_f / mean E_f of the baseline run          | –      |
     | 11-12 | current commanded end-effector acceleration in {X0}     | m/s²   |
-    | 13    | ‖B‖, control influence of the redundancy on the base    | kg·m²  |
+    | 13    | ‖B‖, control influence of the redundancy on the base    | kg·m² ¹ |
     | 14    | smallest singular value of J                            | m      |
     | 15-17 | robot joint angles θ_i                                  | rad    |
     | 18    | γ applied at the previous step (0 after reset)          | –      |
 
     The observation never contains the future of the maneuver (the operator assumption).
+    ¹ ‖B‖ in the metric of B⁺ in use: ``wrench_metric: joint`` √(BᵀB) (kg·m²), ``modal``
+    √(BᵀM⁻¹B) = ‖ΦᵀB‖ (kg^½·m), the control influence on the mass-normalised modes; the same
+    value is ``info["B_norm"]``.
 
     ## Rewards
 
@@ -71,7 +78,8 @@ class FlexBaseEnv(gym.Env):
     cached). On an instability termination −w_term·(remaining steps) is added, so that ending
     an episode early never pays. Defaults w_E = 1, w_θ = 10, w_term = 5 (``reward`` in the
     config). ``info`` carries every term (``reward_energy``, ``reward_speed``,
-    ``reward_termination``). With ``reward.baseline_subtract: true`` the energy term uses
+    ``reward_termination``), ``tau`` (of the last control period), ``tau_sq`` (mean τᵀτ over the
+    control periods of the step) and ``thetad_peak`` (largest |θ̇_i| at their ends). With ``reward.baseline_subtract: true`` the energy term uses
     E_f(t) − E_f,base(t) (the baseline run at the same step) instead of E_f(t): the return
     changes by a per-maneuver constant, so the optimal policy is the same, but returns no longer
     vary with the maneuver's difficulty (lower-variance learning signal).
@@ -109,6 +117,10 @@ class FlexBaseEnv(gym.Env):
     ## Version History
 
     - v0: initial release.
+    - v0 (fidelity options, defaults unchanged and bit-identical): ``control_dt`` (law sampling
+      time separate from the decision period), ``wrench_metric`` / ``modal_mass`` (B⁺ metric),
+      maneuver ``payload_inertia``; ``info`` gains ``tau_sq`` and ``thetad_peak``; ‖B‖ in the
+      observation is the one of the B⁺ metric in use.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -155,12 +167,13 @@ class FlexBaseEnv(gym.Env):
 
     # ------------------------------------------------------------------ helpers
     def _model_for(self, m: ManeuverConfig) -> FlexBaseModel:
-        key = (m.payload_mass, m.robot_initial_deg)
+        key = (m.payload_mass, m.robot_initial_deg, m.payload_inertia)
         mdl = self._models.get(key)
         if mdl is None:
             if len(self._models) > 64:
                 self._models.clear()
-            mdl = FlexBaseModel(self.model_config, m.payload_mass, m.robot_initial_deg)
+            mdl = FlexBaseModel(self.model_config, m.payload_mass, m.robot_initial_deg,
+                                m.payload_inertia)
             self._models[key] = mdl
         return mdl
 
@@ -267,6 +280,8 @@ class FlexBaseEnv(gym.Env):
             "q": self._x[:5].copy(),
             "qd": self._x[5:].copy(),
             "tau": d[D_TAU:D_TAU + 3].copy(),
+            "tau_sq": d[D_TAUSQ],
+            "thetad_peak": d[D_THD_PEAK],
             "base_energy": d[D_EF],
             "tracking_error": d[D_ERR],
             "B_norm": d[D_BNORM],

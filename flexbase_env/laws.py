@@ -9,7 +9,12 @@ commanded robot acceleration is θ̈ = θ̈_p + S u, u a scalar (one degree of r
     u_RW-DE  = u_GPM − (1−γ) B⁺(M_pθθ̈_p + h_p)                              (120)
     baseline: u = 0 (minimum-norm solution)
 
-B = M_pθ S (2x1), B⁺ = Bᵀ/(BᵀB) (zero when ‖B‖ ≤ b_rtol·‖M_pθ‖_F), and W (eq. 121) is
+B = M_pθ S (2x1). B⁺ solves the least squares of eq. (82) in the metric ``wrench_metric``:
+joint, B⁺ = Bᵀ/(BᵀB) (Euclidean in the base joint torques); modal, B⁺ = BᵀM⁻¹/(BᵀM⁻¹B), the
+Euclidean least squares in mass-normalised modal coordinates (Φᵀ(Bu + v), M⁻¹ = ΦΦᵀ for
+ΦᵀMΦ = I, eq. 51) with M the mass matrix that defines the modes. B⁺ is zero when the Euclidean
+‖B‖ ≤ b_rtol·‖M_pθ‖_F. The feedback term Bᵀṗ of u_GPM is the same in both coordinates
+(BᵀΦ Φ⁻¹ṗ = Bᵀṗ) and is not affected by the metric. W (eq. 121) is
 W1 = M_θθ(θ), W2 = M_θθ(θ0), or W3 = diag(sf (1 − |θ̇_i|/θ̇_max)⁻²), sf = trace(M_θθ(θ0))/3,
 with |θ̇_i|/θ̇_max capped at ``w3_ratio_max`` so that W3 stays finite (and does not fall again
 past the limit, as the printed formula would).
@@ -25,6 +30,8 @@ from .kinematics import jacobian_terms, null_space, pinv_2x3
 from .params import (
     P_B_RTOL,
     P_DT,
+    P_WM,
+    P_WMETRIC,
     P_PINV_RTOL,
     P_SF,
     P_THDMAX,
@@ -46,11 +53,23 @@ L_THDD_P = 1  # θ̈_p (3)
 L_THDD = 4  # θ̈ = θ̈_p + S u (3)
 L_S = 7  # S (3)
 L_B = 10  # B (2)
-L_BNORM = 12  # ‖B‖
+L_BNORM = 12  # ‖B‖ in the metric of B⁺ (see wrench_metric_dual)
 L_SIGMA_MIN = 13  # σ_min(J)
 L_SIGMA_MAX = 14  # σ_max(J)
 L_U_GPM = 15  # u_GPM, the γ-weighted part shared by every law
 N_LAW_OUT = 16
+
+
+WRENCH_METRIC_IDS: dict[str, int] = {"joint": 0, "modal": 1}
+
+
+@njit(cache=True, nogil=True)
+def wrench_metric_dual(prm, B0, B1):
+    """M⁻¹B for the modal metric, B itself for the joint metric; then B⁺ = (M⁻¹B)ᵀ/(BᵀM⁻¹B)
+    and the metric's ‖B‖ = sqrt(BᵀM⁻¹B) (= ‖ΦᵀB‖, the modal control influence)."""
+    if prm[P_WMETRIC] == 0.0:
+        return B0, B1
+    return (prm[P_WM] * B0 + prm[P_WM + 1] * B1, prm[P_WM + 2] * B0 + prm[P_WM + 3] * B1)
 
 
 @njit(cache=True, nogil=True)
@@ -102,8 +121,9 @@ def redundancy_law(prm, q, qd, M, h, xdd, gamma, law_id, w_id, out):
         F0 += M[0, 2 + j] * thdd_p[j]
         F1 += M[1, 2 + j] * thdd_p[j]
         mpt2 += M[0, 2 + j] ** 2 + M[1, 2 + j] ** 2
-    bb = B0 * B0 + B1 * B1
-    bnorm = np.sqrt(bb)
+    C0, C1 = wrench_metric_dual(prm, B0, B1)
+    bb = B0 * C0 + B1 * C1  # BᵀB (joint) or BᵀM⁻¹B (modal)
+    beuc = np.sqrt(B0 * B0 + B1 * B1)
     u = 0.0
     u_gpm = 0.0
     if law_id != BASELINE:
@@ -132,8 +152,8 @@ def redundancy_law(prm, q, qd, M, h, xdd, gamma, law_id, w_id, out):
                 for j in range(3):
                     F0 -= 0.5 * G[0, j] * thetad[j]
                     F1 -= 0.5 * G[1, j] * thetad[j]
-            if bnorm > prm[P_B_RTOL] * np.sqrt(mpt2):
-                u -= (1.0 - gamma) * (B0 * F0 + B1 * F1) / bb
+            if beuc > prm[P_B_RTOL] * np.sqrt(mpt2):
+                u -= (1.0 - gamma) * (C0 * F0 + C1 * F1) / bb
     out[L_U] = u
     for i in range(3):
         out[L_THDD_P + i] = thdd_p[i]
@@ -141,7 +161,7 @@ def redundancy_law(prm, q, qd, M, h, xdd, gamma, law_id, w_id, out):
         out[L_S + i] = S[i]
     out[L_B] = B0
     out[L_B + 1] = B1
-    out[L_BNORM] = bnorm
+    out[L_BNORM] = np.sqrt(bb)
     out[L_SIGMA_MIN] = smin
     out[L_SIGMA_MAX] = smax
     out[L_U_GPM] = u_gpm
@@ -153,6 +173,14 @@ def law_id(name: str) -> int:
         return LAW_IDS[name]
     except KeyError:
         raise ValueError(f"law must be one of {list(LAW_IDS)}, got {name!r}") from None
+
+
+def wrench_metric_id(name: str) -> int:
+    """Integer id of a B⁺ metric name (``joint`` or ``modal``), with a clear error."""
+    try:
+        return WRENCH_METRIC_IDS[name]
+    except KeyError:
+        raise ValueError(f"wrench_metric must be one of {list(WRENCH_METRIC_IDS)}, got {name!r}") from None
 
 
 def weighting_id(name: str) -> int:

@@ -17,7 +17,9 @@ class EpisodeRecord:
     base_energy: list = field(default_factory=list)
     tracking_error: list = field(default_factory=list)
     tau: list = field(default_factory=list)
+    tau_sq: list = field(default_factory=list)
     thetad: list = field(default_factory=list)
+    thetad_peak: list = field(default_factory=list)
     gamma: list = field(default_factory=list)
     B_norm: list = field(default_factory=list)
     sigma_min_J: list = field(default_factory=list)
@@ -29,7 +31,11 @@ class EpisodeRecord:
         self.base_energy.append(info["base_energy"])
         self.tracking_error.append(info["tracking_error"])
         self.tau.append(info["tau"])
-        self.thetad.append(info["qd"][2:])
+        tau = np.asarray(info["tau"], dtype=float)
+        self.tau_sq.append(info.get("tau_sq", float(tau @ tau)))
+        thd = np.asarray(info["qd"][2:], dtype=float)
+        self.thetad.append(thd)
+        self.thetad_peak.append(info.get("thetad_peak", float(np.max(np.abs(thd)))))
         self.gamma.append(info["gamma"])
         self.B_norm.append(info["B_norm"])
         self.sigma_min_J.append(info["sigma_min_J"])
@@ -39,7 +45,8 @@ class EpisodeRecord:
     def arrays(self) -> dict[str, np.ndarray]:
         """The histories as numpy arrays."""
         out = {k: np.asarray(getattr(self, k), dtype=float) for k in
-               ("t", "base_energy", "tracking_error", "gamma", "B_norm", "sigma_min_J")}
+               ("t", "base_energy", "tracking_error", "gamma", "B_norm", "sigma_min_J", "tau_sq",
+                "thetad_peak")}
         out["tau"] = np.asarray(self.tau, dtype=float).reshape(-1, 3)
         out["thetad"] = np.asarray(self.thetad, dtype=float).reshape(-1, 3)
         return out
@@ -85,8 +92,8 @@ def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
     unstable = bool(record.termination_reason)
     return EpisodeMetrics(
         e=float(np.mean(a["tracking_error"])),
-        CE=float(np.mean(np.sum(a["tau"] ** 2, axis=1))),
-        peak_speed=float(np.rad2deg(np.max(np.abs(a["thetad"])))),
+        CE=float(np.mean(a["tau_sq"])),
+        peak_speed=float(np.rad2deg(np.max(a["thetad_peak"]))),
         Ef_peak=float(np.max(ef)),
         Ef_final=float(ef[-1]),
         Ef_integral=float(np.sum(ef) * record.dt),

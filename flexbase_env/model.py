@@ -7,7 +7,8 @@ same compiled functions the environment steps with (:mod:`flexbase_env.dynamics`
 
 Modelling choices (the thesis leaves them open, notes §1): each link's centre of mass is at
 ``com_fraction`` (default ½) of its length and its inertia is about that centre (the base values
-of Table II equal m L²/12); the payload is a point mass at the end-effector; the base joints are
+of Table II equal m L²/12); the payload is a mass at the end-effector with an optional
+rotational inertia about it (0: a point mass); the base joints are
 torsional springs about their nominal angles; D gives ζ = 2 % on each base mode, formed at the
 reference configuration (nominal base, initial robot pose, with payload):
 D = M_pp Φ diag(2 ζ ω_i) Φᵀ M_pp with K Φ = M_pp Φ Ω², Φᵀ M_pp Φ = I.
@@ -41,16 +42,21 @@ class FlexBaseModel:
 
     Args:
         config: a :class:`ModelConfig`, a YAML path or mapping (default: Table II).
-        payload_mass: point mass at the end-effector (kg).
+        payload_mass: payload mass, centre of mass at the end-effector (kg).
         robot_initial_deg: robot start configuration (deg); default ``config.robot_initial_deg``.
+        payload_inertia: payload rotational inertia about the end-effector (kg·m²; 0 = point mass).
     """
 
     def __init__(self, config: ModelConfig | str | Path | Mapping | None = None,
-                 payload_mass: float = 0.0, robot_initial_deg=None) -> None:
+                 payload_mass: float = 0.0, robot_initial_deg=None,
+                 payload_inertia: float = 0.0) -> None:
         self.config = load_model_config(config)
         if not np.isfinite(payload_mass) or payload_mass < 0:
             raise ConfigError(f"payload_mass: must be a finite number in [0, inf), got {payload_mass!r}")
+        if not np.isfinite(payload_inertia) or payload_inertia < 0:
+            raise ConfigError(f"payload_inertia: must be a finite number in [0, inf), got {payload_inertia!r}")
         self.payload_mass = float(payload_mass)
+        self.payload_inertia = float(payload_inertia)
         init = self.config.robot_initial_deg if robot_initial_deg is None else robot_initial_deg
         self.theta_initial = np.deg2rad(_arr(init, 3, "robot_initial_deg"))
         self.base_nominal = np.deg2rad(np.asarray(self.config.base_nominal_deg, dtype=float))
@@ -72,20 +78,28 @@ class FlexBaseModel:
         self.prm[P_SF] = np.trace(Mtt0) / 3.0
 
     # ------------------------------------------------------------------ construction helpers
-    def _fill_inertia(self) -> None:
+    def _inertia_coefficients(self, n_links: int = N, payload: bool = True):
+        """μ (5x5) and the first mass moments (5) of links 1..n_links (and the payload)."""
         links = self.config.links
         mu = np.zeros((N, N))
         gm = np.zeros(N)
         bodies = []
-        for i, lk in enumerate(links):
+        for i, lk in enumerate(links[:n_links]):
             r = np.array([self.lengths[a] if a < i else 0.0 for a in range(N)])
             r[i] = lk.com_fraction * lk.length
             bodies.append((lk.mass, r))
-        bodies.append((self.payload_mass, self.lengths.copy()))  # payload at the tip
+        if payload:
+            bodies.append((self.payload_mass, self.lengths.copy()))  # payload at the tip
         for m, r in bodies:
             mu += m * np.outer(r, r)
             gm += m * r
-        mu += np.diag([lk.inertia for lk in links])
+        mu += np.diag([lk.inertia if i < n_links else 0.0 for i, lk in enumerate(links)])
+        if payload:
+            mu[N - 1, N - 1] += self.payload_inertia  # the payload turns with the last link
+        return mu, gm
+
+    def _fill_inertia(self) -> None:
+        mu, gm = self._inertia_coefficients()
         self.mu = mu
         self.prm[P_MU:P_MU + N * N] = mu.ravel()
         self.prm[P_GM:P_GM + N] = gm
@@ -96,6 +110,25 @@ class FlexBaseModel:
         Mpp = self.mass_matrix(q)[:2, :2]
         w2, phi = scipy.linalg.eigh(np.diag(self.stiffness), Mpp)
         return np.sqrt(np.maximum(w2, 0.0)), phi
+
+    def structure_mass_matrix(self) -> np.ndarray:
+        """Mass matrix (2x2) of the flexible base alone (base links, no robot, no payload) at
+        the nominal base angles: the structure whose modes App. B uses (eq. B1)."""
+        prm = self.prm.copy()
+        prm[P_MU:P_MU + N * N] = self._inertia_coefficients(n_links=2, payload=False)[0].ravel()
+        M = np.empty((N, N))
+        dyn.mass_matrix_into(prm, self.reference_configuration, M)
+        return M[:2, :2].copy()
+
+    def modal_mass_matrix(self, kind: str = "structure") -> np.ndarray:
+        """The mass matrix M (2x2) that defines the mass-normalised base modes (ΦᵀMΦ = I) of the
+        modal B⁺ metric: ``"structure"`` the base without the robot (App. B), ``"coupled"``
+        M_pp at the reference configuration with robot and payload (the modes of the damping)."""
+        if kind == "structure":
+            return self.structure_mass_matrix()
+        if kind == "coupled":
+            return self.mass_matrix(self.reference_configuration)[:2, :2].copy()
+        raise ConfigError(f"modal_mass: must be one of ['structure', 'coupled'], got {kind!r}")
 
     def _modal_damping(self, q) -> np.ndarray:
         Mpp = self.mass_matrix(q)[:2, :2]

@@ -31,7 +31,8 @@ P_W2 = 45
 P_SF = 54
 # joint speed limit used by W3 (rad/s)
 P_THDMAX = 55
-# sampling period and RK4 sub-steps per period
+# control period Δt of the redundancy law (eqs. 103, 111, 117: the gain is γ/Δt; the law's θ̈ is
+# held over it) and RK4 sub-steps per control period
 P_DT = 56
 P_NSUB = 57
 # law id and weighting id (see laws.LAW_IDS, laws.WEIGHTING_IDS)
@@ -50,19 +51,31 @@ P_X0NOM = 67
 P_PHI0NOM = 69
 # largest |thetad_i| / thetad_max used inside W3 (keeps W3 finite and monotone)
 P_W3_RMAX = 70
-N_PARAMS = 71
+# control periods per env step: the env step (the supervisor's decision period, γ held) is
+# P_NCTRL · Δt
+P_NCTRL = 71
+# metric of the least squares that B⁺ solves (eqs. 82, 118-120): 0 joint (B⁺ = Bᵀ/BᵀB),
+# 1 modal (B⁺ = BᵀM⁻¹/(BᵀM⁻¹B), M the mass matrix that defines the base modes); P_WM holds
+# M⁻¹ (2x2, row-major; the identity for the joint metric)
+P_WMETRIC = 72
+P_WM = 73
+N_PARAMS = 77
 
 # Diagnostics written by simulator.step (one row per step)
+# The law's outputs (u, θ̈, τ, p̈) are those of the last control period of the env step (its
+# start); with one control period per env step that is the start of the env step.
 D_U = 0  # redundancy control u (scalar, 1 DoF redundancy)
-D_THDD = 1  # commanded robot joint accelerations (3), held over the step
-D_TAU = 4  # robot joint torques at the start of the step (3)
+D_THDD = 1  # commanded robot joint accelerations (3), held over the control period
+D_TAU = 4  # robot joint torques at the start of the control period (3)
 D_EF = 7  # base energy E_f at the end of the step
 D_ERR = 8  # inertial RSS tracking error at the end of the step (eq. 123)
-D_BNORM = 9  # ||B|| at the end of the step
+D_BNORM = 9  # ||B|| in the metric of B+ (joint: sqrt(BᵀB), modal: sqrt(BᵀM⁻¹B)), end of step
 D_SIGMA = 10  # smallest singular value of J at the end of the step
 D_XDD = 11  # commanded end-effector acceleration at the end of the step (2)
 D_ERR_REL = 13  # end-effector error relative to {X0} at the end of the step
 D_ETOT = 14  # total energy at the end of the step
 D_GAMMA = 15  # gamma applied
-D_PDD = 16  # base accelerations at the start of the step (2)
-N_DIAG = 18
+D_PDD = 16  # base accelerations at the start of the control period (2)
+D_TAUSQ = 18  # mean of τᵀτ over the control periods of the step (their starts)
+D_THD_PEAK = 19  # largest |θ̇_i| at the ends of the control periods of the step
+N_DIAG = 20

@@ -1,11 +1,14 @@
-"""The compiled hot path: one sampling period = law + held-acceleration RK4 integration.
+"""The compiled hot path: one env step = n control periods of law + held-acceleration RK4.
 
-A step at sample k (t_k = k Δt) evaluates the commanded end-effector acceleration (eq. 126), the
-redundancy law (Table III) at the sampled state, holds the resulting θ̈ over Δt (zero-order
-hold, §4.1 perfect torque control) and integrates the base (eq. 51) with ``substeps`` RK4
-sub-steps; it then writes the diagnostics of :mod:`flexbase_env.params` and the observation.
-:func:`run_episode` loops the same step inside numba for fixed γ (baseline normalisation, the
-fixed-weight study), so both paths share one implementation of the physics.
+A control period at sample k (t_k = k Δt, Δt = ``control_dt``, the sampling time of the
+redundancy controller in eqs. 103, 111, 117) evaluates the commanded end-effector acceleration
+(eq. 126), the redundancy law (Table III) at the sampled state, holds the resulting θ̈ over Δt
+(zero-order hold, §4.1 perfect torque control) and integrates the base (eq. 51) with
+``substeps`` RK4 sub-steps. An env step (the supervisor's decision period ``dt = n·control_dt``)
+runs n control periods under the same γ (like MuJoCo's frame_skip), then writes the diagnostics
+of :mod:`flexbase_env.params` and the observation. :func:`run_episode` loops the same step
+inside numba for fixed γ (baseline normalisation, the fixed-weight study), so both paths share
+one implementation of the physics.
 """
 
 from __future__ import annotations
@@ -16,11 +19,11 @@ from numba import njit
 from . import observation as O
 from .dynamics import base_acceleration, base_energy, chain_terms, integrate, joint_positions, robot_torque, total_energy
 from .kinematics import ee_relative, jacobian_terms, null_space, pinv_2x3
-from .laws import L_THDD, L_U, N_LAW_OUT, redundancy_law
+from .laws import L_THDD, L_U, N_LAW_OUT, redundancy_law, wrench_metric_dual
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_ERR_REL, D_ETOT, D_GAMMA, D_PDD, D_SIGMA, D_TAU, D_THDD, D_U, D_XDD,
-    N, N_DIAG, P_DM, P_DT, P_LAW, P_NSUB, P_PHI0NOM, P_PINV_RTOL, P_QNOM, P_THDMAX, P_TM, P_WGT, P_X0NOM,
-    P_XREL0,
+    D_BNORM, D_EF, D_ERR, D_ERR_REL, D_ETOT, D_GAMMA, D_PDD, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK,
+    D_THDD, D_U, D_XDD, N, N_DIAG, P_DM, P_DT, P_LAW, P_NCTRL, P_NSUB, P_PHI0NOM, P_PINV_RTOL, P_QNOM,
+    P_THDMAX, P_TM, P_WGT, P_X0NOM, P_XREL0,
 )
 
 # status codes returned by step / run_episode
@@ -99,7 +102,8 @@ def _measure(prm, x, t, diag):
     null_space(J, S)  # zero vector where J is singular, so ‖B‖ = 0 there
     b0 = M[0, 2] * S[0] + M[0, 3] * S[1] + M[0, 4] * S[2]
     b1 = M[1, 2] * S[0] + M[1, 3] * S[1] + M[1, 4] * S[2]
-    diag[D_BNORM] = np.sqrt(b0 * b0 + b1 * b1)
+    c0, c1 = wrench_metric_dual(prm, b0, b1)  # ‖B‖ in the metric of B⁺
+    diag[D_BNORM] = np.sqrt(b0 * c0 + b1 * c1)
     Jp = np.empty((3, 2))
     _, smin = pinv_2x3(J, prm[P_PINV_RTOL], Jp)
     diag[D_SIGMA] = smin
@@ -159,8 +163,9 @@ def _status(x, diag, hard_limit, sigma_tol):
 
 
 @njit(cache=True, nogil=True)
-def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
-    """Advance x in place from sample k to k+1 with weight γ; fill diag; return a status code."""
+def control_step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
+    """Advance x in place by one control period, from control sample k to k+1, with weight γ;
+    fill diag; return a status code."""
     dt = prm[P_DT]
     t = k * dt
     q = x[:N]
@@ -188,8 +193,33 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
 
 
 @njit(cache=True, nogil=True)
+def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
+    """Advance x in place from env sample k to k+1 (n = P_NCTRL control periods under the same
+    γ); fill diag (the law's outputs of the last control period, the measurements at the end,
+    D_TAUSQ and D_THD_PEAK over the n periods); return a status code (stops at the first
+    non-OK period)."""
+    n = int(prm[P_NCTRL])
+    tausq = 0.0
+    peak = 0.0
+    st = OK
+    j = 0
+    while j < n:
+        st = control_step(prm, x, k * n + j, gamma, hard_limit, sigma_tol, diag)
+        j += 1
+        tausq += diag[D_TAU] ** 2 + diag[D_TAU + 1] ** 2 + diag[D_TAU + 2] ** 2
+        for i in range(3):
+            peak = max(peak, abs(x[N + 2 + i]))
+        if st != OK:
+            break
+    diag[D_TAUSQ] = tausq / j
+    diag[D_THD_PEAK] = peak
+    return st
+
+
+@njit(cache=True, nogil=True)
 def run_episode(prm, x, n_steps, gamma, hard_limit, sigma_tol, hist):
-    """Run up to n_steps at fixed γ from x (in place); hist[k] = diagnostics after step k.
+    """Run up to n_steps env steps at fixed γ from x (in place); hist[k] = diagnostics after
+    step k.
 
     Returns (steps run, status of the last step). Stops at the first non-OK status.
     """
@@ -203,13 +233,19 @@ def run_episode(prm, x, n_steps, gamma, hard_limit, sigma_tol, hist):
 
 def episode_params(model, maneuver, env_cfg) -> np.ndarray:
     """The kernel parameter vector of one episode: the model's physical parameters plus the
-    maneuver (eq. 126), law, weighting, sampling and tolerances of ``env_cfg``."""
-    from .laws import law_id, weighting_id
-    from .params import P_B_RTOL, P_W3_RMAX
+    maneuver (eq. 126), law, weighting, B⁺ metric, sampling and tolerances of ``env_cfg``."""
+    from .laws import law_id, weighting_id, wrench_metric_id
+    from .params import P_B_RTOL, P_W3_RMAX, P_WM, P_WMETRIC
 
     prm = model.prm.copy()
     prm[P_THDMAX] = np.deg2rad(env_cfg.joint_speed_limit_deg_s)
-    prm[P_DT] = env_cfg.dt
+    prm[P_DT] = env_cfg.control_period
+    prm[P_NCTRL] = env_cfg.control_periods_per_step
+    prm[P_WMETRIC] = wrench_metric_id(env_cfg.wrench_metric)
+    if env_cfg.wrench_metric == "modal":
+        prm[P_WM:P_WM + 4] = np.linalg.inv(model.modal_mass_matrix(env_cfg.modal_mass)).ravel()
+    else:
+        prm[P_WM:P_WM + 4] = np.eye(2).ravel()
     prm[P_NSUB] = env_cfg.substeps
     prm[P_LAW] = law_id(env_cfg.law)
     prm[P_WGT] = weighting_id(env_cfg.weighting)

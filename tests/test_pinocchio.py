@@ -12,8 +12,9 @@ from flexbase_env.model import FlexBaseModel
 pin = pytest.importorskip("pinocchio")
 
 
-def pinocchio_chain(cfg, payload: float, gravity=(0.0, 0.0)):
-    """Planar chain of five RZ joints built from the config, payload as a point mass at the tip."""
+def pinocchio_chain(cfg, payload: float, gravity=(0.0, 0.0), payload_inertia: float = 0.0):
+    """Planar chain of five RZ joints built from the config, payload as a mass at the tip with
+    rotational inertia ``payload_inertia`` about it (z)."""
     model = pin.Model()
     parent, placement = 0, pin.SE3.Identity()
     for i, lk in enumerate(cfg.links):
@@ -24,7 +25,8 @@ def pinocchio_chain(cfg, payload: float, gravity=(0.0, 0.0)):
                                 pin.SE3.Identity())
         if i == len(cfg.links) - 1:
             model.appendBodyToJoint(jid, pin.Inertia(payload, np.array([lk.length, 0, 0]),
-                                                     np.zeros((3, 3))), pin.SE3.Identity())
+                                                     np.diag([0.0, 0.0, payload_inertia])),
+                                    pin.SE3.Identity())
             model.addFrame(pin.Frame("tip", jid, pin.SE3(np.eye(3), np.array([lk.length, 0, 0])),
                                      pin.FrameType.OP_FRAME))
         placement = pin.SE3(np.eye(3), np.array([lk.length, 0.0, 0.0]))
@@ -33,11 +35,11 @@ def pinocchio_chain(cfg, payload: float, gravity=(0.0, 0.0)):
     return model, model.createData()
 
 
-@pytest.mark.parametrize("payload", [0.0, 1133.98])
-def test_mass_matrix_and_bias_match_pinocchio(payload):
+@pytest.mark.parametrize("payload,payload_inertia", [(0.0, 0.0), (1133.98, 0.0), (1133.98, 189.0)])
+def test_mass_matrix_and_bias_match_pinocchio(payload, payload_inertia):
     cfg = load_model_config()
-    ours = FlexBaseModel(cfg, payload_mass=payload)
-    pm, pd = pinocchio_chain(cfg, payload)
+    ours = FlexBaseModel(cfg, payload_mass=payload, payload_inertia=payload_inertia)
+    pm, pd = pinocchio_chain(cfg, payload, payload_inertia=payload_inertia)
     rng = np.random.default_rng(1)
     for _ in range(20):
         q, qd = rng.uniform(-np.pi, np.pi, 5), rng.uniform(-2, 2, 5)
