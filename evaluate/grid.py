@@ -45,12 +45,14 @@ import numpy as np
 
 from flexbase_env.config import ConfigError, ManeuverConfig, from_dict, load_env_config, \
     load_model_config, to_dict
+from flexbase_env.config import check_env_overrides as _check_env
+from flexbase_env.maneuver import EVALUATION_SEED
 
 #: bump when the content or meaning of a result file changes (invalidates every cached run)
 RESULT_VERSION = 1
 #: seed of the evaluation's random maneuvers. Training must use OTHER seeds (train/config.py
 #: seeds its envs with seed + i, i < n_envs, default seed 0, and its validation set with 1000).
-DEFAULT_RANDOM_SEED = 2026
+DEFAULT_RANDOM_SEED = EVALUATION_SEED
 BASELINE = "baseline"
 #: the γ applied in the baseline run (the baseline law ignores it)
 BASELINE_GAMMA = 0.0
@@ -65,46 +67,11 @@ class SupervisorUnavailable(RuntimeError):
 
 
 # ------------------------------------------------------------------------------ maneuvers
-def random_maneuvers(n: int, seed: int = DEFAULT_RANDOM_SEED) -> list[ManeuverConfig]:
-    """``n`` random maneuvers of :func:`flexbase_env.maneuver.random_maneuvers` (seeded stream
-    ``default_rng(seed)``), named ``random_01`` … (the first k of ``random:N`` are those of
-    ``random:k``). The default seed 2026 is reserved for evaluation: training uses other seeds."""
-    from flexbase_env.maneuver import random_maneuvers as draw
-
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {n!r}")
-    width = max(2, len(str(n)))
-    return [dataclasses.replace(m, name=f"random_{i + 1:0{width}d}")
-            for i, m in enumerate(draw(n, seed))]
-
-
 def resolve_maneuvers(specs: Iterable[Any], seed: int = DEFAULT_RANDOM_SEED) -> list[ManeuverConfig]:
-    """Concrete maneuvers from ``"T"``, ``"Y"``, ``"random:N"``, mappings or ManeuverConfigs
-    (duplicate names are rejected)."""
-    from flexbase_env.maneuver import NAMED, named_maneuver
+    """:func:`flexbase_env.maneuver.resolve_maneuvers` (``random:N`` with ``seed``)."""
+    from flexbase_env.maneuver import resolve_maneuvers as resolve
 
-    out: list[ManeuverConfig] = []
-    for s in specs:
-        if isinstance(s, ManeuverConfig):
-            out.append(s)
-        elif isinstance(s, Mapping):
-            out.append(from_dict(ManeuverConfig, s, "maneuver"))
-        elif isinstance(s, str) and s in NAMED:
-            out.append(named_maneuver(s))
-        elif isinstance(s, str) and s.startswith("random:"):
-            try:
-                n = int(s[len("random:"):])
-            except ValueError:
-                raise ConfigError(f"maneuvers: expected random:N with an integer N, got {s!r}") from None
-            out.extend(random_maneuvers(n, seed))
-        else:
-            raise ConfigError(f"maneuvers: each entry must be one of {list(NAMED)}, 'random:N' "
-                              f"(N an integer >= 1) or a maneuver mapping, got {s!r}")
-    names = [m.name for m in out]
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise ConfigError(f"maneuvers: duplicate maneuver name(s) {dup}; give each maneuver a unique 'name'")
-    return out
+    return resolve(specs, seed)
 
 
 # ------------------------------------------------------------------------------ supervisors
@@ -118,32 +85,13 @@ def _sha256(path: Path) -> str:
 
 def _policy_files(cfg: Mapping[str, Any]) -> dict[str, str]:
     """The files a PPO supervisor loads, with their SHA-256 (raises SupervisorUnavailable)."""
-    from supervisors.registry import resolve_policy_path
+    from supervisors.registry import parse_supervisor_config, ppo_files
 
-    if "path" not in cfg:
-        raise ValueError("ppo supervisor needs key 'path'")
-    p = resolve_policy_path(cfg["path"])
-    files: list[Path] = []
-    if p.is_dir():
-        names = ["model.zip", "best_model.zip"]
-        if cfg.get("prefer_best"):
-            names.reverse()
-        model = next((p / n for n in names if (p / n).is_file()), None)
-        if model is None:
-            raise SupervisorUnavailable(f"PPO policy not found: no {' or '.join(names)} in {p}")
-        files.append(model)
-        files += [f for f in (p / "vecnormalize.pkl", p / "config.yaml") if f.is_file()]
-    else:
-        model = p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
-        if not model.is_file():
-            raise SupervisorUnavailable(f"PPO policy not found at {p} (no directory, no {model.name})")
-        files.append(model)
-    if cfg.get("vecnormalize_path"):
-        vn = resolve_policy_path(cfg["vecnormalize_path"])
-        if not vn.is_file():
-            raise SupervisorUnavailable(f"VecNormalize file not found: {vn}")
-        files.append(vn)
-    return {str(f): _sha256(f) for f in files}
+    try:
+        files = ppo_files(parse_supervisor_config(cfg))
+    except FileNotFoundError as exc:
+        raise SupervisorUnavailable(str(exc)) from None
+    return {str(f): _sha256(f) for f in files if f is not None}
 
 
 def resolve_supervisor(name: str) -> dict[str, Any]:
@@ -151,13 +99,14 @@ def resolve_supervisor(name: str) -> dict[str, Any]:
     and, for a PPO policy, the SHA-256 of the files it loads. ``"baseline"`` is the fixed γ = 0
     of the baseline run. Raises :class:`SupervisorUnavailable` for a PPO policy whose files do
     not exist, ``ValueError`` for an unknown name."""
-    from supervisors.registry import load_supervisor_config
+    from supervisors.registry import (config_dict, load_supervisor_config, parse_supervisor_config,
+                                      supervisor_name)
 
     if name == BASELINE:
         return {"name": BASELINE, "config": {"type": "fixed", "gamma": BASELINE_GAMMA}, "files": {}}
-    cfg = {k: v for k, v in load_supervisor_config(name).items() if k != "description"}
+    cfg = config_dict(parse_supervisor_config(load_supervisor_config(name), name))
     files = _policy_files(cfg) if cfg.get("type") == "ppo" else {}
-    return {"name": name, "config": cfg, "files": files}
+    return {"name": supervisor_name(name), "config": cfg, "files": files}
 
 
 # ------------------------------------------------------------------------------ specs
@@ -192,12 +141,7 @@ def _plain(x: Any) -> Any:
 
 def check_env_overrides(env: Mapping[str, Any] | None) -> dict[str, Any]:
     """Validated env overrides (any EnvConfig key but the grid axes law/weighting)."""
-    env = dict(env or {})
-    bad = sorted(set(env) & set(_AXES))
-    if bad:
-        raise ConfigError(f"env: {bad} are grid axes, set them with 'laws'/'weightings', not as env overrides")
-    load_env_config(None, **env)  # raises ConfigError naming the key and the allowed range
-    return env
+    return _check_env("env", env, _AXES, "they are grid axes, set them with 'laws'/'weightings'")
 
 
 def _config_stamp() -> tuple:
@@ -245,10 +189,7 @@ def resolve_spec(spec: RunSpec, supervisor: Mapping[str, Any] | None = None) -> 
         man = _named(spec.maneuver, stamp)
     else:
         man = resolve_maneuvers([spec.maneuver])[0]
-    env = _plain(dict(spec.env or {}))
-    bad = sorted(set(env) & set(_AXES))
-    if bad:
-        raise ConfigError(f"env: {bad} are grid axes, set them with 'laws'/'weightings', not as env overrides")
+    env = _plain(check_env_overrides(spec.env))
     env_cfg = json.loads(_env_config_dict(law, weighting, json.dumps(env, sort_keys=True), stamp))
     resolved = {
         "version": RESULT_VERSION,
@@ -293,7 +234,7 @@ def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Seque
     """Resolved specs of the grid, in order maneuver → (baseline, law → weighting → supervisor),
     and ``{supervisor: reason}`` of the supervisors skipped as unavailable (a PPO policy not
     trained yet; ``warn`` is called with a message, default :func:`warnings.warn`)."""
-    from flexbase_env.laws import LAWS, WEIGHTINGS
+    from flexbase_env.config import LAWS, WEIGHTINGS
 
     for law in laws:
         if law not in LAWS:

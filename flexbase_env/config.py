@@ -1,9 +1,19 @@
-"""Validated, typed configuration (model, maneuvers, environment), loaded from YAML.
+"""Validated, typed configuration: the one config engine of flexbase (model, maneuvers, env here;
+supervisors, training and evaluation build their dataclasses on the same engine).
 
 Each config is a frozen dataclass whose fields declare their type and allowed range in the
-field metadata; :func:`from_dict` checks unknown keys, types and ranges and raises
-:class:`ConfigError` naming the key (as a dotted path) and what is allowed. Nothing unchecked is
-copied into an object.
+field metadata (:func:`setting`); :func:`from_dict` checks unknown keys, types and ranges and
+raises :class:`ConfigError` naming the key (as a dotted path) and what is allowed. Nothing
+unchecked is copied into an object. Supported field types: ``float``, ``int`` (numpy scalars
+accepted), ``bool``, ``str`` (optional ``choices``), ``Literal[...]``, ``tuple[X, ...]``,
+``dict[str, X]``, ``Optional[X]``, nested config dataclasses, a union of config dataclasses
+tagged by their ``type`` field, and ``Any`` with a custom ``check``.
+
+Defaults live in the dataclasses only. The YAML files that list defaults
+(``configs/env/default.yaml``, ``configs/maneuvers/random.yaml``, ``configs/evaluate/default.yaml``)
+are generated from them by :func:`default_yaml` (``python -m configs`` rewrites them;
+a test checks they are current). YAML is read by :func:`read_yaml` only, with YAML 1.2 floats
+(``5e-3`` and ``1.0e9`` are numbers, not strings as in PyYAML's YAML 1.1 resolver).
 """
 
 from __future__ import annotations
@@ -12,10 +22,14 @@ import copy
 import dataclasses
 import functools
 import math
+import numbers
+import re
+import textwrap
+import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, TypeVar
+from typing import Any, Callable, Literal, Mapping, TypeVar
 
 import yaml
 
@@ -23,19 +37,90 @@ from configs import CONFIG_DIR
 
 T = TypeVar("T")
 
+#: the redundancy laws of Table III (kernel ids are their positions, see flexbase_env.laws)
+LAWS: tuple[str, ...] = ("baseline", "gpm", "mm1", "rpa_de", "rw_de")
+#: the laws with a null-space term (every law but the baseline u = 0)
+REDUNDANCY_LAWS: tuple[str, ...] = LAWS[1:]
+#: the weightings W of eq. (121)
+WEIGHTINGS: tuple[str, ...] = ("W1", "W2", "W3")
+
 
 class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
+# -------------------------------------------------------------------------------------- YAML
+class _Loader(yaml.SafeLoader):
+    """SafeLoader with the YAML 1.2 float rule: ``5e-3``, ``1e9``, ``1.0e-5`` are floats."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def parse_yaml(text: str, source: str = "<string>") -> Any:
+    """Parse YAML text with :class:`_Loader` (YAML 1.2 floats)."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML: {exc}") from None
+
+
+def read_yaml(path: str | Path, what: str = "config") -> dict:
+    """The one YAML reader: a mapping from ``path`` (an empty file is ``{}``). A relative path
+    that does not exist from the current directory is looked up under ``configs/``. Parsed
+    files are cached per (path, modification time); a deep copy is returned."""
+    p = Path(path).expanduser()
+    if not p.exists() and not p.is_absolute():
+        p = CONFIG_DIR / p
+    if not p.is_file():
+        raise ConfigError(f"{what} file not found: {path}")
+    return copy.deepcopy(_read_yaml(str(p.resolve()), p.stat().st_mtime_ns))
+
+
+#: alias kept for the physics modules (``load_yaml("model/table2.yaml")``)
+load_yaml = read_yaml
+
+
+@functools.lru_cache(maxsize=128)
+def _read_yaml(path: str, _mtime_ns: int) -> dict:
+    with open(path) as fh:
+        data = parse_yaml(fh.read(), path)
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a YAML mapping at top level")
+    return data
+
+
+# ------------------------------------------------------------------------------ field specs
 def _rng(lo: float | None = None, hi: float | None = None, *, lo_open=False, hi_open=False,
-         length: int | None = None, choices: tuple | None = None) -> dict:
+         length: int | None = None, choices: tuple | None = None, nonempty: bool = False,
+         check: Callable[[str, Any], Any] | None = None, doc: str = "") -> dict:
     return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "length": length,
-            "choices": choices}
+            "choices": choices, "nonempty": nonempty, "check": check, "doc": doc}
+
+
+def setting(default: Any = dataclasses.MISSING, lo: float | None = None, hi: float | None = None,
+            *, default_factory: Any = dataclasses.MISSING, **kw: Any) -> Any:
+    """A config field: its default (or ``default_factory``; none = required), the allowed
+    range ``[lo, hi]`` (``lo_open``/``hi_open`` exclude an end), ``length`` of a list,
+    ``choices`` of a string, ``nonempty`` for a list, a ``check(path, value) -> value`` run after
+    the type check, and ``doc`` (the comment of the generated YAML)."""
+    return field(default=default, default_factory=default_factory, metadata=_rng(lo, hi, **kw))
 
 
 def _num(default, lo=None, hi=None, **kw):
-    return field(default=default, metadata=_rng(lo, hi, **kw))
+    return setting(default, lo, hi, **kw)
 
 
 def _range_text(m: Mapping) -> str:
@@ -45,8 +130,21 @@ def _range_text(m: Mapping) -> str:
     return f"in {left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
 
 
+def _is_real(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, _np_bool()))
+
+
+@functools.lru_cache(maxsize=1)
+def _np_bool() -> type:
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover
+        return bool
+    return np.bool_
+
+
 def _check_number(path: str, v: Any, m: Mapping) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
+    if not _is_real(v):
         raise ConfigError(f"{path}: expected a number {_range_text(m)}, got {v!r}")
     v = float(v)
     lo, hi = m["lo"], m["hi"]
@@ -58,26 +156,98 @@ def _check_number(path: str, v: Any, m: Mapping) -> float:
     return v
 
 
+def number(path: str, v: Any, lo: float | None = None, hi: float | None = None, *,
+           lo_open: bool = False, hi_open: bool = False) -> float:
+    """``v`` as a finite float in the range, else a ConfigError naming ``path`` and the range
+    (for the ``check`` functions of fields whose type is not a plain number)."""
+    return _check_number(path, v, _rng(lo, hi, lo_open=lo_open, hi_open=hi_open))
+
+
+def _type_tag(cls: type) -> Any:
+    """The ``type`` tag of a config dataclass in a tagged union (its ``type`` field default)."""
+    f = {f.name: f for f in dataclasses.fields(cls)}.get("type")
+    if f is None or f.default is dataclasses.MISSING:
+        raise TypeError(f"{cls.__name__} in a tagged union needs a 'type' field with a default")
+    return f.default
+
+
+def _convert_union(path: str, args: tuple, v: Any, m: Mapping) -> Any:
+    if all(dataclasses.is_dataclass(a) for a in args):  # tagged union on "type"
+        for a in args:
+            if isinstance(v, a):
+                return v
+        tags = {_type_tag(a): a for a in args}
+        if not isinstance(v, Mapping):
+            raise ConfigError(f"{path}: expected a mapping with 'type' in {list(tags)}, got {v!r}")
+        kind = v.get("type")
+        if kind not in tags:
+            raise ConfigError(f"{path}.type: must be one of {list(tags)}, got {kind!r}")
+        return from_dict(tags[kind], v, path)
+    if len(args) == 1:
+        return _convert(path, args[0], v, m)
+    raise TypeError(f"unsupported union {args!r} at {path}: use Any with a check")
+
+
+def from_tagged(classes: tuple[type, ...], data: Any, path: str = "") -> Any:
+    """One of ``classes`` (config dataclasses with a ``type`` field), chosen by
+    ``data["type"]``: a tagged union."""
+    return _convert_union(path or "config", tuple(classes), data, _rng())
+
+
 def _convert(path: str, tp: Any, v: Any, m: Mapping) -> Any:
+    v = _convert_type(path, tp, v, m)
+    if m.get("check") is not None:
+        v = m["check"](path, v)
+    return v
+
+
+def _convert_type(path: str, tp: Any, v: Any, m: Mapping) -> Any:
     origin = typing.get_origin(tp)
+    if tp is Any:
+        return v
     if dataclasses.is_dataclass(tp):
         if isinstance(v, tp):
             return v
         return from_dict(tp, v, path)
-    if origin is typing.Union:  # Optional[X]
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        return None if v is None else _convert(path, args[0], v, m)
+    if origin is typing.Union or origin is types.UnionType:
+        args = tuple(a for a in typing.get_args(tp) if a is not type(None))
+        if v is None and len(args) < len(typing.get_args(tp)):
+            return None
+        return _convert_union(path, args, v, m)
+    if origin is Literal:
+        allowed = typing.get_args(tp)
+        if v not in allowed or isinstance(v, bool) != isinstance(allowed[0], bool):
+            raise ConfigError(f"{path}: must be one of {list(allowed)}, got {v!r}")
+        return v
     if origin is tuple:
         (inner, _ell) = typing.get_args(tp)
         if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple)):
             raise ConfigError(f"{path}: expected a list, got {v!r}")
         if m.get("length") is not None and len(v) != m["length"]:
             raise ConfigError(f"{path}: expected a list of {m['length']} values, got {len(v)}")
-        return tuple(_convert(f"{path}[{i}]", inner, x, m) for i, x in enumerate(v))
+        if m.get("nonempty") and not v:
+            raise ConfigError(f"{path}: must not be empty")
+        item = {**m, "check": None, "nonempty": False}
+        return tuple(_convert(f"{path}[{i}]", inner, x, item) for i, x in enumerate(v))
+    if origin in (dict, Mapping) or tp in (dict, Mapping):
+        inner = typing.get_args(tp)[1] if typing.get_args(tp) else Any
+        if not isinstance(v, Mapping):
+            raise ConfigError(f"{path}: expected a mapping, got {v!r}")
+        item = {**m, "check": None, "choices": None}
+        out = {}
+        for k, x in v.items():
+            if not isinstance(k, str):
+                raise ConfigError(f"{path}: keys must be strings, got {k!r}")
+            if m.get("choices") and k not in m["choices"]:
+                raise ConfigError(f"{path}: unknown key {k!r}; allowed keys are {list(m['choices'])}")
+            out[k] = _convert(f"{path}.{k}", inner, x, item)
+        if m.get("nonempty") and not out:
+            raise ConfigError(f"{path}: must not be empty")
+        return out
     if tp is float:
         return _check_number(path, v, m)
     if tp is int:
-        if isinstance(v, bool) or not isinstance(v, int):
+        if not isinstance(v, numbers.Integral) or isinstance(v, (bool, _np_bool())):
             raise ConfigError(f"{path}: expected an integer {_range_text(m)}, got {v!r}")
         _check_number(path, v, m)
         return int(v)
@@ -86,31 +256,39 @@ def _convert(path: str, tp: Any, v: Any, m: Mapping) -> Any:
             raise ConfigError(f"{path}: expected a string, got {v!r}")
         if m.get("choices") and v not in m["choices"]:
             raise ConfigError(f"{path}: must be one of {list(m['choices'])}, got {v!r}")
-        return v
+        return str(v)
     if tp is bool:
-        if not isinstance(v, bool):
+        if not isinstance(v, (bool, _np_bool())):
             raise ConfigError(f"{path}: expected true or false, got {v!r}")
-        return v
+        return bool(v)
     raise TypeError(f"unsupported config field type {tp!r} at {path}")  # programming error
 
 
+@functools.lru_cache(maxsize=None)
+def _hints(cls: type) -> dict:
+    return typing.get_type_hints(cls)
+
+
 def from_dict(cls: type[T], data: Mapping[str, Any] | None, path: str = "") -> T:
-    """Build a config dataclass from a mapping, validating every key (see module docstring)."""
+    """Build a config dataclass from a mapping, validating every key (see module docstring).
+    Missing keys take the dataclass defaults; a dataclass method ``_check(path)`` runs the
+    cross-key checks."""
     name = path or cls.__name__
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
         raise ConfigError(f"{name}: expected a mapping, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
+    ignored = getattr(cls, "_IGNORED_KEYS", ())
+    unknown = sorted(str(k) for k in set(data) - set(fields) - set(ignored))
     if unknown:
         raise ConfigError(f"{name}: unknown key(s) {unknown}; allowed keys are {sorted(fields)}")
     kwargs = {}
     for key, f in fields.items():
         sub = f"{path}.{key}" if path else key
         if key in data:
-            kwargs[key] = _convert(sub, hints[key], data[key], f.metadata)
+            kwargs[key] = _convert(sub, hints[key], data[key], f.metadata or _rng())
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise ConfigError(f"{sub}: required key is missing")
     obj = cls(**kwargs)
@@ -122,31 +300,57 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, path: str = "") -> T
 
 def to_dict(obj: Any) -> Any:
     """Plain (YAML-ready) dict of a config dataclass."""
-    if dataclasses.is_dataclass(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, tuple):
+    if isinstance(obj, (tuple, list)):
         return [to_dict(x) for x in obj]
+    if isinstance(obj, Mapping):
+        return {k: to_dict(v) for k, v in obj.items()}
     return obj
 
 
-def load_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; a path without a directory is looked up under ``configs/``."""
-    p = Path(path)
-    if not p.exists() and not p.is_absolute():
-        p = CONFIG_DIR / p
-    if not p.exists():
-        raise ConfigError(f"config file not found: {path}")
-    return copy.deepcopy(_read_yaml(str(p.resolve()), p.stat().st_mtime_ns))
+# ---------------------------------------------------------------------- generated YAML files
+def _yaml_scalar(v: Any) -> str:
+    if isinstance(v, float):
+        r = repr(v)
+        if "e" in r and "." not in r.split("e")[0]:  # 1e-05 -> 1.0e-05 (readable by YAML 1.1 too)
+            r = r.replace("e", ".0e", 1)
+        return r
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_yaml_scalar(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{k}: {_yaml_scalar(x)}" for k, x in v.items()) + "}"
+    return yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip()
 
 
-@functools.lru_cache(maxsize=128)
-def _read_yaml(path: str, _mtime_ns: int) -> dict:
-    """Parsed YAML, cached per (path, modification time): gym.make re-reads the defaults."""
-    with open(path) as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a YAML mapping at top level")
-    return data
+def default_yaml(cls: type, header: str = "") -> str:
+    """The YAML text of ``cls()``'s defaults, one key per line with its ``doc`` as a comment
+    (nested config dataclasses as indented blocks)."""
+    lines = [f"# {h}".rstrip() for h in header.splitlines()]
+    _yaml_lines(cls(), 0, lines)
+    return "\n".join(lines) + "\n"
+
+
+def _yaml_lines(obj: Any, indent: int, lines: list[str], width: int = 100) -> None:
+    """Append ``key: value  # doc`` lines; a doc that does not fit in ``width`` columns goes on
+    its own comment line above the key."""
+    pad = " " * indent
+    items = []
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        doc = (f.metadata or {}).get("doc", "")
+        sub = v if dataclasses.is_dataclass(v) else None
+        text = f"{pad}{f.name}:" if sub is not None else f"{pad}{f.name}: {_yaml_scalar(to_dict(v))}"
+        items.append((text, doc, sub))
+    col = max([len(t) for t, d, _ in items if len(t) + len(d) + 4 <= width] or [0]) + 2
+    for text, doc, sub in items:
+        if doc and max(col, len(text) + 2) + len(doc) + 2 <= width:
+            lines.append(f"{text.ljust(col)}# {doc}")
+        else:
+            lines += [f"{pad}# {ln}" for ln in textwrap.wrap(doc, width - indent - 2)]
+            lines.append(text)
+        if sub is not None:
+            _yaml_lines(sub, indent + 2, lines, width)
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,28 +359,23 @@ class LinkConfig:
     """One link of the chain (Table II). Centre of mass at ``com_fraction`` of the length from
     the joint; ``inertia`` is about the centre of mass."""
 
-    length: float = _num(1.0, 0.0, lo_open=True)
-    mass: float = _num(1.0, 0.0, lo_open=True)
-    inertia: float = _num(0.0, 0.0)
-    com_fraction: float = _num(0.5, 0.0, 1.0)
+    length: float = setting(lo=0.0, lo_open=True)
+    mass: float = setting(lo=0.0, lo_open=True)
+    inertia: float = setting(lo=0.0)
+    com_fraction: float = setting(0.5, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
 class ModelConfig:
-    """The five-link test model (§5, Table II) and the chosen reference configuration."""
+    """The five-link test model (§5, Table II) and the chosen reference configuration. Every
+    key is required: the numbers are data, in ``configs/model/table2.yaml``."""
 
-    links: tuple[LinkConfig, ...] = field(default=(), metadata=_rng(length=5))
-    stiffness: tuple[float, ...] = field(default=(1.02e6, 2.6e6), metadata=_rng(0.0, length=2))
-    damping_ratio: float = _num(0.02, 0.0, 1.0, hi_open=True)
-    gravity: tuple[float, ...] = field(default=(0.0, 0.0), metadata=_rng(-100.0, 100.0, length=2))
-    base_nominal_deg: tuple[float, ...] = field(default=(60.0, -100.0),
-                                                metadata=_rng(-360.0, 360.0, length=2))
-    robot_initial_deg: tuple[float, ...] = field(default=(0.0, 75.0, 75.0),
-                                                 metadata=_rng(-360.0, 360.0, length=3))
-
-    def _check(self, path: str) -> None:
-        if len(self.links) != 5:
-            raise ConfigError(f"{path + '.' if path else ''}links: expected 5 links, got {len(self.links)}")
+    links: tuple[LinkConfig, ...] = setting(length=5)
+    stiffness: tuple[float, ...] = setting(lo=0.0, length=2)
+    damping_ratio: float = setting(lo=0.0, hi=1.0, hi_open=True)
+    gravity: tuple[float, ...] = setting(lo=-100.0, hi=100.0, length=2)
+    base_nominal_deg: tuple[float, ...] = setting(lo=-360.0, hi=360.0, length=2)
+    robot_initial_deg: tuple[float, ...] = setting(lo=-360.0, hi=360.0, length=3)
 
 
 @dataclass(frozen=True)
@@ -197,13 +396,14 @@ class ManeuverConfig:
 
 @dataclass(frozen=True)
 class RandomManeuverConfig:
-    """Ranges of the seeded random-maneuver generator (uniform in each range)."""
+    """Ranges of the seeded random-maneuver generator (uniform in each range). Paths that leave
+    the workspace band (0.35 m .. 1.85 m from the robot base) are redrawn."""
 
-    payload_mass: tuple[float, ...] = field(default=(0.0, 1200.0), metadata=_rng(0.0, length=2))
-    distance: tuple[float, ...] = field(default=(0.2, 1.15), metadata=_rng(0.0, 4.0, length=2))
-    direction_deg: tuple[float, ...] = field(default=(135.0, 225.0),
-                                             metadata=_rng(-360.0, 360.0, length=2))
-    T_m: tuple[float, ...] = field(default=(2.5, 4.5), metadata=_rng(0.1, 600.0, length=2))
+    payload_mass: tuple[float, ...] = setting((0.0, 1200.0), 0.0, length=2, doc="kg")
+    distance: tuple[float, ...] = setting((0.2, 1.15), 0.0, 4.0, length=2, doc="m, |d_m|")
+    direction_deg: tuple[float, ...] = setting((135.0, 225.0), -360.0, 360.0, length=2,
+                                               doc="direction of d_m in {X0}")
+    T_m: tuple[float, ...] = setting((2.5, 4.5), 0.1, 600.0, length=2, doc="s")
 
     def _check(self, path: str) -> None:
         pre = path + "." if path else ""
@@ -219,31 +419,53 @@ class RewardConfig:
     and on an instability termination −w_term · (remaining steps). ``baseline_subtract``
     replaces E_f by E_f − E_f,baseline(t) (same optimum, return independent of the maneuver)."""
 
-    energy_weight: float = _num(1.0, 0.0)
-    speed_weight: float = _num(10.0, 0.0)
-    termination_weight: float = _num(5.0, 0.0)
-    baseline_subtract: bool = False
+    energy_weight: float = setting(1.0, 0.0, doc="w_E")
+    speed_weight: float = setting(10.0, 0.0, doc="w_theta")
+    termination_weight: float = setting(5.0, 0.0, doc="w_term, per remaining step")
+    baseline_subtract: bool = setting(
+        False, doc="energy term E_f - E_f,baseline(t) instead of E_f (same optimum)")
 
 
 @dataclass(frozen=True)
 class EnvConfig:
     """Simulation, law and task settings of ``FlexBase-v0``."""
 
-    law: str = field(default="rw_de", metadata=_rng(choices=("baseline", "gpm", "mm1", "rpa_de", "rw_de")))
-    weighting: str = field(default="W1", metadata=_rng(choices=("W1", "W2", "W3")))
-    dt: float = _num(0.01, 0.0, 1.0, lo_open=True)
-    control_dt: typing.Optional[float] = field(default=None, metadata=_rng(0.0, 1.0, lo_open=True))
-    substeps: int = _num(4, 1, 1000)
-    duration_factor: float = _num(2.0, 1.0, 100.0)
-    joint_speed_limit_deg_s: float = _num(135.0, 0.0, 10000.0, lo_open=True)
-    hard_speed_limit_deg_s: float = _num(360.0, 0.0, 100000.0, lo_open=True)
-    sigma_min_tol: float = _num(1e-3, 0.0)
-    pinv_rtol: float = _num(1e-8, 0.0, 1.0)
-    b_rtol: float = _num(1e-9, 0.0, 1.0)
-    w3_ratio_max: float = _num(0.999, 0.0, 1.0, lo_open=True, hi_open=True)
-    wrench_metric: str = field(default="joint", metadata=_rng(choices=("joint", "modal")))
-    modal_mass: str = field(default="structure", metadata=_rng(choices=("structure", "coupled")))
-    reward: RewardConfig = field(default_factory=RewardConfig)
+    law: str = setting("rw_de", choices=LAWS, doc=" | ".join(LAWS) + "   (Table III)")
+    weighting: str = setting("W1", choices=WEIGHTINGS,
+                             doc="W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)")
+    dt: float = setting(0.01, 0.0, 1.0, lo_open=True,
+                        doc="s, env step: the supervisor's decision period (gamma held over it)")
+    control_dt: typing.Optional[float] = setting(
+        None, 0.0, 1.0, lo_open=True,
+        doc="s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; "
+            "theta_dd held over it); dt = n*control_dt; null = dt")
+    substeps: int = setting(4, 1, 1000, doc="RK4 sub-steps per sampling period")
+    duration_factor: float = setting(
+        2.0, 1.0, 100.0, doc="episode length = duration_factor * T_m (maneuver + settling)")
+    joint_speed_limit_deg_s: float = setting(
+        135.0, 0.0, 10000.0, lo_open=True,
+        doc="theta_dot_max (W3, observation scaling, reward penalty)")
+    hard_speed_limit_deg_s: float = setting(
+        360.0, 0.0, 100000.0, lo_open=True,
+        doc='"unstable": a joint speed beyond this ends the episode')
+    sigma_min_tol: float = setting(
+        1e-3, 0.0, doc="m; smallest singular value of J below this ends the episode")
+    pinv_rtol: float = setting(
+        1e-8, 0.0, 1.0, doc="J+ by SVD: singular values below pinv_rtol * sigma_max dropped")
+    b_rtol: float = setting(1e-9, 0.0, 1.0, doc="B+ = 0 when ||B|| <= b_rtol * ||M_ptheta||_F")
+    w3_ratio_max: float = setting(
+        0.999, 0.0, 1.0, lo_open=True, hi_open=True,
+        doc="|theta_dot_i| / theta_dot_max is capped here inside W3")
+    wrench_metric: str = setting(
+        "joint", choices=("joint", "modal"),
+        doc="metric of the least squares B+ solves (eqs. 82, 118-120): joint B+ = B^T/(B^T B) | "
+            "modal B+ = B^T M^-1/(B^T M^-1 B)")
+    modal_mass: str = setting(
+        "structure", choices=("structure", "coupled"),
+        doc="modal metric only: M that defines the base modes, structure = the base links "
+            "without the robot (App. B) | coupled = M_pp(q0) with robot and payload (the modes "
+            "of today's damping)")
+    reward: RewardConfig = setting(default_factory=RewardConfig)
 
     @property
     def control_period(self) -> float:
@@ -275,20 +497,82 @@ def load_model_config(source: str | Path | Mapping | ModelConfig | None = None) 
         return source
     if source is None:
         source = "model/table2.yaml"
-    data = source if isinstance(source, Mapping) else load_yaml(source)
+    data = source if isinstance(source, Mapping) else read_yaml(source, "model config")
     return from_dict(ModelConfig, data, "model")
 
 
 def load_env_config(source: str | Path | Mapping | EnvConfig | None = None,
                     **overrides: Any) -> EnvConfig:
-    """Env config from YAML/mapping (default ``configs/env/default.yaml``) plus keyword overrides."""
+    """Env config from a YAML file or a mapping (missing keys: the :class:`EnvConfig`
+    defaults) plus keyword overrides."""
     if isinstance(source, EnvConfig):
+        if not overrides:
+            return source
         data = to_dict(source)
     elif source is None:
-        data = load_yaml("env/default.yaml")
+        data = {}
     elif isinstance(source, Mapping):
         data = dict(source)
     else:
-        data = load_yaml(source)
+        data = read_yaml(source, "env config")
     data.update(overrides)
     return from_dict(EnvConfig, data, "env")
+
+
+def check_env_overrides(path: str, v: Any, reserved: tuple[str, ...] = ("law", "weighting"),
+                        hint: str = "they are set elsewhere") -> dict:
+    """A mapping of :class:`EnvConfig` overrides (``None`` is ``{}``), validated as a whole by
+    :func:`load_env_config`; ``reserved`` keys are refused with ``hint``. Returns a copy of the
+    mapping as given (the caller's overrides, not the completed config)."""
+    if v is None:
+        return {}
+    if not isinstance(v, Mapping):
+        raise ConfigError(f"{path}: expected a mapping of env config keys "
+                          f"(see configs/env/default.yaml), got {v!r}")
+    bad = sorted(set(v) & set(reserved))
+    if bad:
+        raise ConfigError(f"{path}: {bad}: {hint}, not as env overrides")
+    try:
+        load_env_config(None, **dict(v))
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    return copy.deepcopy(dict(v))
+
+
+#: the YAML files generated from the dataclass defaults: path under configs/ -> (class, header)
+GENERATED_DEFAULTS: dict[str, tuple[str, str]] = {
+    "env/default.yaml": ("flexbase_env.config:EnvConfig",
+                         "Defaults of FlexBase-v0 (flexbase_env.config.EnvConfig), generated by\n"
+                         "`python -m configs`: edit the dataclass, not this file.\n"
+                         "Any key can be given to gym.make / FlexBaseEnv as a keyword."),
+    "maneuvers/random.yaml": ("flexbase_env.config:RandomManeuverConfig",
+                              "Ranges of the seeded random-maneuver generator (uniform draws;\n"
+                              "flexbase_env.config.RandomManeuverConfig), generated by\n"
+                              "`python -m configs`. Paths that leave the workspace\n"
+                              "band (0.35 m .. 1.85 m from the robot base) are redrawn."),
+    "evaluate/default.yaml": ("evaluate.config:EvaluateConfig",
+                              "Defaults of `flexbase evaluate` (evaluate.config.EvaluateConfig),\n"
+                              "generated by `python -m configs`. A user file given with\n"
+                              "--config overrides any of these keys. The baseline law (u = 0) of\n"
+                              "every maneuver is always run: every row is normalised by it."),
+}
+
+
+def generated_defaults() -> dict[str, str]:
+    """``{path under configs/: text}`` of the YAML files generated from the defaults."""
+    import importlib
+
+    out = {}
+    for rel, (target, header) in GENERATED_DEFAULTS.items():
+        mod, name = target.split(":")
+        out[rel] = default_yaml(getattr(importlib.import_module(mod), name), header)
+    return out
+
+
+def write_generated_defaults() -> list[Path]:
+    """Rewrite the generated YAML files (``python -m configs``)."""
+    out = []
+    for rel, text in generated_defaults().items():
+        (CONFIG_DIR / rel).write_text(text)
+        out.append(CONFIG_DIR / rel)
+    return out

@@ -1,4 +1,6 @@
-"""Redundancy laws of Table III (eqs. 104, 117–120) in the five-link notation of the notes §2.
+"""Redundancy laws of Table III (eqs. 104, 117–120) in the five-link notation
+q = [q_b1, q_b2, θ1, θ2, θ3]: M_pp, M_pθ and h_p, the base blocks of the chain's M(q) and
+h(q, q̇), stand for the thesis' modal Φ_bᵀH_ppΦ_b + I, Φ_bᵀH_pθ and Φ_bᵀN_p (eqs. 51–52).
 
 With ARB end-effector commands (eq. 54) the particular solution is θ̈_p = J⁺(ẍ_e − J̇θ̇) and the
 commanded robot acceleration is θ̈ = θ̈_p + S u, u a scalar (one degree of redundancy):
@@ -25,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .config import LAWS, REDUNDANCY_LAWS, WEIGHTINGS  # noqa: F401  (defined once, there)
 from .dynamics import inertia_sensitivity
 from .kinematics import jacobian_terms, null_space, pinv_2x3
 from .params import (
@@ -39,13 +42,13 @@ from .params import (
     P_W3_RMAX,
 )
 
-LAW_IDS: dict[str, int] = {"baseline": 0, "gpm": 1, "mm1": 2, "rpa_de": 3, "rw_de": 4}
-WEIGHTING_IDS: dict[str, int] = {"W1": 0, "W2": 1, "W3": 2}
-LAWS: tuple[str, ...] = tuple(LAW_IDS)
-WEIGHTINGS: tuple[str, ...] = tuple(WEIGHTING_IDS)
+LAW_IDS: dict[str, int] = {name: i for i, name in enumerate(LAWS)}
+WEIGHTING_IDS: dict[str, int] = {name: i for i, name in enumerate(WEIGHTINGS)}
 
 BASELINE, GPM, MM1, RPA_DE, RW_DE = 0, 1, 2, 3, 4
 W1, W2, W3 = 0, 1, 2
+assert LAW_IDS == {"baseline": BASELINE, "gpm": GPM, "mm1": MM1, "rpa_de": RPA_DE, "rw_de": RW_DE}
+assert WEIGHTING_IDS == {"W1": W1, "W2": W2, "W3": W3}
 
 # layout of the `out` vector of redundancy_law
 L_U = 0  # u

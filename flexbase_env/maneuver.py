@@ -3,13 +3,19 @@ and a seeded random-maneuver generator for training and generalisation tests."""
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+import dataclasses
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from .config import ConfigError, ManeuverConfig, RandomManeuverConfig, from_dict, load_yaml
 
 NAMED = ("T", "Y")
+#: seed of the evaluation's ``random:N`` maneuvers. Training uses other seeds (its envs
+#: ``seed + i``, i < n_envs, default seed 0; its validation set ``eval.seed``, default 1000).
+EVALUATION_SEED = 2026
+#: prefix of the names of ``random:N`` maneuvers (``random_01`` …)
+RANDOM_PREFIX = "random_"
 #: how many draws the random generator tries before giving up on the reachability check
 _MAX_DRAWS = 1000
 #: the straight path must stay inside this annulus of the robot's workspace (m), radius
@@ -25,10 +31,11 @@ def named_maneuver(name: str) -> ManeuverConfig:
 
 
 def load_random_config(source: Mapping | RandomManeuverConfig | None = None) -> RandomManeuverConfig:
-    """Ranges of the random generator (default ``configs/maneuvers/random.yaml``)."""
+    """Ranges of the random generator (default: the :class:`RandomManeuverConfig` defaults, listed in
+    ``configs/maneuvers/random.yaml``)."""
     if isinstance(source, RandomManeuverConfig):
         return source
-    data = load_yaml("maneuvers/random.yaml") if source is None else source
+    data = {} if source is None else source
     return from_dict(RandomManeuverConfig, data, "random_maneuver")
 
 
@@ -77,6 +84,51 @@ def random_maneuvers(n: int, seed: int, cfg: RandomManeuverConfig | Mapping | No
     x0 = initial_ee_position(model_config)
     rcfg = load_random_config(cfg)
     return [random_maneuver(rng, x0, rcfg) for _ in range(n)]
+
+
+def random_set(n: int, seed: int = EVALUATION_SEED,
+               cfg: RandomManeuverConfig | Mapping | None = None) -> list[ManeuverConfig]:
+    """``random:N``: the ``n`` maneuvers of :func:`random_maneuvers` (stream
+    ``default_rng(seed)``) named ``random_01`` … (the first k of ``random:N`` are those of
+    ``random:k``)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {n!r}")
+    width = max(2, len(str(n)))
+    return [dataclasses.replace(m, name=f"{RANDOM_PREFIX}{i + 1:0{width}d}")
+            for i, m in enumerate(random_maneuvers(int(n), seed, cfg))]
+
+
+def parse_random_spec(spec: str) -> int:
+    """N of a ``"random:N"`` spec (ConfigError unless N is an integer >= 1)."""
+    try:
+        n = int(spec[len("random:"):])
+    except ValueError:
+        raise ConfigError(f"maneuvers: expected random:N with an integer N, got {spec!r}") from None
+    if n < 1:
+        raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {spec!r}")
+    return n
+
+
+def resolve_maneuvers(specs: Iterable[Any], seed: int = EVALUATION_SEED,
+                      random_cfg: RandomManeuverConfig | Mapping | None = None,
+                      ) -> list[ManeuverConfig]:
+    """Concrete maneuvers from ``"T"``, ``"Y"``, ``"random:N"`` (:func:`random_set` with
+    ``seed``), mappings or ManeuverConfigs; duplicate names are rejected. Shared by the
+    evaluation grid and the training's validation set."""
+    out: list[ManeuverConfig] = []
+    for s in specs:
+        if isinstance(s, str) and s.startswith("random:"):
+            out.extend(random_set(parse_random_spec(s), seed, random_cfg))
+        elif isinstance(s, (ManeuverConfig, Mapping)) or (isinstance(s, str) and s in NAMED):
+            out.append(resolve_maneuver(s))
+        else:
+            raise ConfigError(f"maneuvers: each entry must be one of {list(NAMED)}, 'random:N' "
+                              f"(N an integer >= 1) or a maneuver mapping, got {s!r}")
+    names = [m.name for m in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ConfigError(f"maneuvers: duplicate maneuver name(s) {dup}; give each maneuver a unique 'name'")
+    return out
 
 
 def resolve_maneuver(spec: Any, rng: np.random.Generator | None = None, x0=None,

@@ -12,6 +12,8 @@ import math
 import numpy as np
 
 GAMMA_MIN = 1e-5
+#: names of the action → γ maps of PPOSupervisor (``gamma_mapping``)
+GAMMA_MAPPINGS = ("log", "linear", "identity")
 
 
 def _check_gamma_min(gamma_min: float) -> float:

@@ -18,11 +18,10 @@ import numpy as np
 from flexbase_env.observation import OBS_DIM
 
 from .base import Supervisor
-from .gamma_map import GAMMA_MIN, action_to_gamma
+from .gamma_map import GAMMA_MAPPINGS, GAMMA_MIN, action_to_gamma
+from .policy_dir import PolicyDir
 
 GammaMapping = str | Callable[[np.ndarray], np.ndarray]
-#: Names accepted for ``gamma_mapping``.
-GAMMA_MAPPINGS = ("log", "linear", "identity")
 
 
 class PPOSupervisor(Supervisor):
@@ -93,28 +92,16 @@ class PPOSupervisor(Supervisor):
 
     @classmethod
     def from_dir(cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any) -> "PPOSupervisor":
-        """Load ``model.zip`` (or ``best_model.zip``; ``prefer_best`` swaps the order), the
-        matching ``vecnormalize.pkl`` (``best_vecnormalize.pkl`` for the best model) if present and ``gamma_min`` from ``config.yaml`` if present
-        (top-level key, or one level down, e.g. ``env: {gamma_min: ...}``). ``kwargs``
-        override these and go to ``__init__``.
-        """
-        run_dir = Path(run_dir)
-        if not run_dir.is_dir():
-            raise FileNotFoundError(f"PPO run directory not found: {run_dir}")
-        names = ["model.zip", "best_model.zip"]
-        if prefer_best:
-            names.reverse()
-        model = next((run_dir / n for n in names if (run_dir / n).is_file()), None)
-        if model is None:
-            raise FileNotFoundError(f"no {' or '.join(names)} in {run_dir}")
-        # statistics saved with the model chosen: best_model.zip pairs with best_vecnormalize.pkl
-        stem = "best_vecnormalize.pkl" if model.name == "best_model.zip" else "vecnormalize.pkl"
-        vn = next((run_dir / n for n in (stem, "vecnormalize.pkl") if (run_dir / n).is_file()), None)
-        kwargs.setdefault("vecnormalize_path", vn)
-        gmin = _gamma_min_from_config(run_dir / "config.yaml")
+        """Load a trained run directory: the files :meth:`PolicyDir.select` names (the model,
+        the VecNormalize statistics saved with it) and ``gamma_min`` from its ``config.yaml``.
+        ``kwargs`` override these and go to ``__init__``."""
+        run = PolicyDir(run_dir)
+        files = run.select(prefer_best)
+        kwargs.setdefault("vecnormalize_path", files.vecnormalize)
+        gmin = run.gamma_min()
         if gmin is not None:
             kwargs.setdefault("gamma_min", gmin)
-        return cls(model, **kwargs)
+        return cls(files.model, **kwargs)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the policy saw them in training (float32)."""
@@ -133,19 +120,3 @@ class PPOSupervisor(Supervisor):
                 f"{str(self.vecnormalize_path) if self.vecnormalize_path else None!r}, "
                 f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min})")
 
-
-def _gamma_min_from_config(path: Path) -> float | None:
-    if not path.is_file():
-        return None
-    import yaml
-
-    with open(path) as fh:
-        cfg = yaml.safe_load(fh) or {}
-    if not isinstance(cfg, dict):
-        return None
-    if "gamma_min" in cfg:
-        return float(cfg["gamma_min"])
-    for v in cfg.values():
-        if isinstance(v, dict) and "gamma_min" in v:
-            return float(v["gamma_min"])
-    return None

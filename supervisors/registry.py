@@ -1,16 +1,22 @@
-"""Build supervisors from YAML configs in ``configs/supervisors/`` (or from dicts).
+"""Build supervisors from specs: a name of ``configs/supervisors/``, a YAML file, a trained run
+directory, or a config mapping.
 
-Config files (``<name>.yaml``) hold one mapping with a ``type`` key:
+A supervisor config is one mapping tagged by ``type`` (validated by the config engine,
+:mod:`flexbase_env.config`; errors are :class:`ConfigError` naming the key):
 
-* ``{type: fixed, gamma: 0.01}`` → :class:`FixedGamma`;
+* ``{type: fixed, gamma: 0.01}`` → :class:`FixedGamma` (:class:`FixedConfig`);
 * ``{type: fuzzy, case: case1, speed_limit_deg_s: 135}`` or ``{type: fuzzy, b: .., d: ..}``
-  → :class:`FuzzySupervisor` (optional ``idle_gamma``);
+  → :class:`FuzzySupervisor` (optional ``idle_gamma``; :class:`FuzzyConfig`);
 * ``{type: ppo, path: policies/ppo_rw_de_W1}`` → :class:`PPOSupervisor` (optional
-  ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``).
+  ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``; :class:`PPOConfig`).
 
-An optional ``description`` key is ignored. Fixed weights of the thesis set (§6) have files
+An optional ``description`` is ignored. Fixed weights of the thesis set (§6) have files
 ``fixed_<value>.yaml``; any other ``fixed_<value>`` name (e.g. ``fixed_0.3``) is parsed
 without a file. "baseline" is not a supervisor: it is the ``law="baseline"`` env option.
+
+A *spec* (:func:`load_supervisor_config`) is a plain name (``configs/supervisors/<name>.yaml``
+or ``fixed_<γ>``), a path to a YAML file holding such a mapping, or a trained run directory
+(:class:`~supervisors.policy_dir.PolicyDir`, loaded as ``{type: ppo, path: <dir>}``).
 
 PPO ``path`` resolution (relative paths): ``policies/...`` → the ``supervisors`` package
 directory (so it works for installed packages); otherwise the current directory, then the
@@ -20,29 +26,76 @@ repository root (parent of the package). A directory is loaded with
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import yaml
+from typing import Any, Literal, Optional, Union
 
 from configs import CONFIG_DIR
+from flexbase_env.config import ConfigError, from_tagged, read_yaml, setting
 
 from .base import Supervisor
 from .fixed import FixedGamma
 from .fuzzy import CASES, FuzzySupervisor
+from .gamma_map import GAMMA_MAPPINGS
+from .policy_dir import PolicyDir
 
 SUPERVISOR_CONFIG_DIR = CONFIG_DIR / "supervisors"
 PACKAGE_DIR = Path(__file__).resolve().parent
 
-#: Allowed keys per supervisor type (besides ``type`` and ``description``).
-ALLOWED_KEYS: dict[str, frozenset[str]] = {
-    "fixed": frozenset({"gamma"}),
-    "fuzzy": frozenset({"case", "b", "d", "speed_limit_deg_s", "idle_gamma"}),
-    "ppo": frozenset({"path", "vecnormalize_path", "gamma_mapping", "gamma_min", "prefer_best"}),
-}
-_COMMON_KEYS = frozenset({"type", "description"})
+
+@dataclass(frozen=True, kw_only=True)
+class FixedConfig:
+    """A constant γ (thesis Chapter 6)."""
+
+    type: Literal["fixed"] = "fixed"
+    gamma: float = setting(lo=0.0, hi=1.0)
+    description: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class FuzzyConfig:
+    """The fuzzy supervisor (§7.3): a Table V ``case`` or explicit ``b`` and ``d``."""
+
+    type: Literal["fuzzy"] = "fuzzy"
+    case: Optional[str] = setting(None, choices=tuple(CASES))
+    b: Optional[float] = setting(None, 0.0, 1.0)
+    d: Optional[float] = setting(None, 0.0, 1.0)
+    speed_limit_deg_s: Optional[float] = setting(None, 0.0, lo_open=True)
+    idle_gamma: Optional[float] = setting(None, 0.0, 1.0)
+    description: str = ""
+
+    def _check(self, path: str) -> None:
+        pre = f"{path}: " if path else ""
+        if self.case is not None and (self.b is not None or self.d is not None):
+            raise ConfigError(f"{pre}fuzzy supervisor: give either 'case' or 'b' and 'd', not both")
+        if self.case is None and (self.b is None or self.d is None):
+            raise ConfigError(f"{pre}fuzzy supervisor needs 'case' (one of {sorted(CASES)}) "
+                              "or both 'b' and 'd'")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PPOConfig:
+    """A trained PPO policy: ``path`` is a run directory or a model ``.zip``."""
+
+    type: Literal["ppo"] = "ppo"
+    path: str = setting()
+    vecnormalize_path: Optional[str] = None
+    gamma_mapping: str = setting("log", choices=GAMMA_MAPPINGS)
+    gamma_min: Optional[float] = setting(None, 0.0, 1.0, lo_open=True, hi_open=True)
+    prefer_best: Optional[bool] = None
+    description: str = ""
+
+
+SupervisorConfig = Union[FixedConfig, FuzzyConfig, PPOConfig]
+SUPERVISOR_CONFIGS: tuple[type, ...] = (FixedConfig, FuzzyConfig, PPOConfig)
+
+
+def parse_supervisor_config(data: Mapping[str, Any] | SupervisorConfig,
+                            path: str = "supervisor") -> SupervisorConfig:
+    """The validated config dataclass of a supervisor mapping (tagged union on ``type``)."""
+    return from_tagged(SUPERVISOR_CONFIGS, data, path)
 
 
 def available_supervisors() -> list[str]:
@@ -50,34 +103,56 @@ def available_supervisors() -> list[str]:
     return sorted(p.stem for p in SUPERVISOR_CONFIG_DIR.glob("*.yaml"))
 
 
-def load_supervisor_config(name: str) -> dict[str, Any]:
-    """The config dict of supervisor ``name`` (file ``configs/supervisors/<name>.yaml``,
-    or the ``fixed_<value>`` rule)."""
-    if not isinstance(name, str) or not name or "/" in name or "\\" in name:
-        raise ValueError(f"supervisor name must be a plain name (no path); got {name!r}")
-    if name == "baseline":
-        raise ValueError("'baseline' is not a supervisor: it is a redundancy law, "
-                         "use the env option law='baseline'")
-    path = SUPERVISOR_CONFIG_DIR / f"{name}.yaml"
+def _is_path_spec(spec: str) -> bool:
+    return "/" in spec or "\\" in spec or spec.endswith((".yaml", ".yml")) or Path(spec).is_dir()
+
+
+def supervisor_name(spec: str) -> str:
+    """The display name of a spec: the name itself, a YAML file's stem, a run directory's name."""
+    if not _is_path_spec(spec):
+        return spec
+    p = Path(spec).expanduser()
+    return p.stem if p.suffix in (".yaml", ".yml") else p.resolve().name
+
+
+def load_supervisor_config(spec: str) -> dict[str, Any]:
+    """The config mapping of a supervisor spec (see the module docstring): a name of
+    ``configs/supervisors/<name>.yaml`` or the ``fixed_<value>`` rule, a YAML file, or a
+    trained run directory (→ ``{"type": "ppo", "path": <absolute dir>}``)."""
+    if not isinstance(spec, str) or not spec:
+        raise ConfigError(f"supervisor spec must be a non-empty string; got {spec!r}")
+    if spec == "baseline":
+        raise ConfigError("'baseline' is not a supervisor: it is a redundancy law, "
+                          "use the env option law='baseline'")
+    if _is_path_spec(spec):
+        p = Path(spec).expanduser()
+        if p.is_dir():
+            if not PolicyDir(p).is_run():
+                raise ConfigError(f"supervisor {spec!r}: directory holds no trained run "
+                                  f"(no {' or '.join(PolicyDir.MODELS)})")
+            return {"type": "ppo", "path": str(p.resolve())}
+        if p.is_file() and p.suffix in (".yaml", ".yml"):
+            return read_yaml(p, "supervisor config")
+        raise ConfigError(f"supervisor {spec!r}: no such YAML file or run directory (expected "
+                          "a name of configs/supervisors/*.yaml, fixed_<gamma>, a YAML file or "
+                          "a trained run directory)")
+    path = SUPERVISOR_CONFIG_DIR / f"{spec}.yaml"
     if path.is_file():
-        with open(path) as fh:
-            cfg = yaml.safe_load(fh)
-        if not isinstance(cfg, dict):
-            raise ValueError(f"{path} must contain a mapping, got {type(cfg).__name__}")
-        return cfg
-    if name.startswith("fixed_"):
+        return read_yaml(path, "supervisor config")
+    if spec.startswith("fixed_"):
         try:
-            gamma = float(name[len("fixed_"):])
+            gamma = float(spec[len("fixed_"):])
         except ValueError:
-            raise ValueError(f"cannot parse gamma from supervisor name {name!r} "
-                             "(expected fixed_<number>, e.g. fixed_0.3)") from None
+            raise ConfigError(f"cannot parse gamma from supervisor name {spec!r} "
+                              "(expected fixed_<number>, e.g. fixed_0.3)") from None
         return {"type": "fixed", "gamma": gamma}
-    raise ValueError(f"unknown supervisor {name!r}; available: {available_supervisors()} "
-                     "or fixed_<gamma>")
+    raise ConfigError(f"unknown supervisor {spec!r}; available: {available_supervisors()}, "
+                      "fixed_<gamma>, a YAML file or a trained run directory")
 
 
 def make_supervisor(spec: str | Mapping[str, Any] | Supervisor, **overrides: Any) -> Supervisor:
-    """Build a supervisor from a config name, a config dict or pass an instance through.
+    """Build a supervisor from a spec (name, YAML file, run directory), a config mapping, or
+    pass an instance through.
 
     ``overrides`` update the config, e.g. ``make_supervisor("fuzzy_case1", speed_limit_deg_s=45)``.
     """
@@ -86,40 +161,26 @@ def make_supervisor(spec: str | Mapping[str, Any] | Supervisor, **overrides: Any
             raise ValueError("overrides cannot be applied to a Supervisor instance")
         return spec
     if isinstance(spec, str):
-        cfg = load_supervisor_config(spec)
+        data, where = load_supervisor_config(spec), supervisor_name(spec)
     elif isinstance(spec, Mapping):
-        cfg = dict(spec)
+        data, where = dict(spec), "supervisor"
     else:
         raise TypeError(f"supervisor spec must be a name, a mapping or a Supervisor; got {type(spec).__name__}")
-    cfg.update(overrides)
-    kind = cfg.get("type")
-    if kind not in ALLOWED_KEYS:
-        raise ValueError(f"supervisor 'type' must be one of {sorted(ALLOWED_KEYS)}; got {kind!r}")
-    allowed = ALLOWED_KEYS[kind] | _COMMON_KEYS
-    unknown = sorted(set(cfg) - allowed)
-    if unknown:
-        raise ValueError(f"unknown key(s) {unknown} for supervisor type {kind!r}; allowed: {sorted(allowed)}")
-    params = {k: v for k, v in cfg.items() if k not in _COMMON_KEYS}
-    return _BUILDERS[kind](params)
+    data.update(overrides)
+    return build_supervisor(parse_supervisor_config(data, where))
 
 
-def _build_fixed(p: dict[str, Any]) -> Supervisor:
-    if "gamma" not in p:
-        raise ValueError("fixed supervisor needs key 'gamma' (a number in [0, 1])")
-    return FixedGamma(p["gamma"])
-
-
-def _build_fuzzy(p: dict[str, Any]) -> Supervisor:
-    extra = {k: p[k] for k in ("speed_limit_deg_s", "idle_gamma") if k in p}
-    if "case" in p:
-        if "b" in p or "d" in p:
-            raise ValueError("fuzzy supervisor: give either 'case' or 'b' and 'd', not both")
-        if p["case"] not in CASES:
-            raise ValueError(f"fuzzy 'case' must be one of {sorted(CASES)}; got {p['case']!r}")
-        return FuzzySupervisor.from_case(p["case"], **extra)
-    if "b" not in p or "d" not in p:
-        raise ValueError(f"fuzzy supervisor needs 'case' (one of {sorted(CASES)}) or both 'b' and 'd'")
-    return FuzzySupervisor(p["b"], p["d"], **extra)
+def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
+    """The supervisor of a validated config."""
+    if isinstance(cfg, FixedConfig):
+        return FixedGamma(cfg.gamma)
+    if isinstance(cfg, FuzzyConfig):
+        extra = {k: getattr(cfg, k) for k in ("speed_limit_deg_s", "idle_gamma")
+                 if getattr(cfg, k) is not None}
+        if cfg.case is not None:
+            return FuzzySupervisor.from_case(cfg.case, **extra)
+        return FuzzySupervisor(cfg.b, cfg.d, **extra)
+    return _build_ppo(cfg)
 
 
 def resolve_policy_path(path: str | Path) -> Path:
@@ -136,28 +197,43 @@ def resolve_policy_path(path: str | Path) -> Path:
     return (PACKAGE_DIR.parent / p).resolve()
 
 
-def _build_ppo(p: dict[str, Any]) -> Supervisor:
-    from .ppo import PPOSupervisor
-
-    if "path" not in p:
-        raise ValueError("ppo supervisor needs key 'path' (run directory or model .zip)")
-    path = resolve_policy_path(p.pop("path"))
-    if "gamma_min" in p:
-        p["gamma_min"] = float(p["gamma_min"])
-        if not math.isfinite(p["gamma_min"]):
-            raise ValueError(f"gamma_min must be finite; got {p['gamma_min']!r}")
-    if p.get("vecnormalize_path") is not None:
-        p["vecnormalize_path"] = resolve_policy_path(p["vecnormalize_path"])
+def ppo_files(cfg: PPOConfig) -> tuple[Path, Path | None, Path | None]:
+    """``(model, vecnormalize, config)``: the files a PPO config loads (None: not loaded).
+    Raises FileNotFoundError if the model is missing."""
+    path = resolve_policy_path(cfg.path)
+    vn_override = resolve_policy_path(cfg.vecnormalize_path) if cfg.vecnormalize_path else None
     if path.is_dir():
-        return PPOSupervisor.from_dir(path, **p)
-    prefer_best = p.pop("prefer_best", None)
-    if prefer_best is not None:
-        raise ValueError("'prefer_best' only applies when 'path' is a run directory")
+        files = PolicyDir(path).select(bool(cfg.prefer_best))
+        vn = vn_override if vn_override is not None else files.vecnormalize
+        return files.model, vn, files.config
+    if cfg.prefer_best is not None:
+        raise ConfigError("'prefer_best' only applies when 'path' is a run directory")
     model = path if path.suffix == ".zip" else path.with_name(path.name + ".zip")
     if not model.is_file():
         raise FileNotFoundError(f"PPO policy not found at {path} (no directory, no {model.name}); "
                                 "train it first or fix 'path'")
-    return PPOSupervisor(model, **p)
+    if vn_override is not None and not vn_override.is_file():
+        raise FileNotFoundError(f"VecNormalize file not found: {vn_override}")
+    return model, vn_override, None
 
 
-_BUILDERS = {"fixed": _build_fixed, "fuzzy": _build_fuzzy, "ppo": _build_ppo}
+def _build_ppo(cfg: PPOConfig) -> Supervisor:
+    from .ppo import PPOSupervisor
+
+    kw = {"gamma_mapping": cfg.gamma_mapping}
+    if cfg.gamma_min is not None:
+        kw["gamma_min"] = cfg.gamma_min
+    path = resolve_policy_path(cfg.path)
+    if path.is_dir():
+        if cfg.vecnormalize_path:
+            kw["vecnormalize_path"] = resolve_policy_path(cfg.vecnormalize_path)
+        return PPOSupervisor.from_dir(path, prefer_best=bool(cfg.prefer_best), **kw)
+    model, vn, _ = ppo_files(cfg)
+    return PPOSupervisor(model, vecnormalize_path=vn, **kw)
+
+
+def config_dict(cfg: SupervisorConfig) -> dict[str, Any]:
+    """The plain mapping of a config without its description and unset (None) options:
+    what the evaluation keys a run on."""
+    return {k: v for k, v in dataclasses.asdict(cfg).items()
+            if k != "description" and v is not None}

@@ -22,8 +22,10 @@ from flexbase_env.config import (
     load_env_config,
     load_model_config,
     load_yaml,
+    parse_yaml,
     to_dict,
 )
+from flexbase_env.config import GENERATED_DEFAULTS, generated_defaults
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import load_random_config, named_maneuver, resolve_maneuver
 from flexbase_env.model import FlexBaseModel
@@ -300,10 +302,9 @@ def test_table2_yaml_matches_thesis():
         assert lk.inertia == pytest.approx(lk.mass * lk.length**2 / 12, rel=0.02)
 
 
-def test_env_default_yaml_matches_dataclass_defaults():
-    cfg = load_env_config("env/default.yaml")
-    assert cfg == load_env_config()
-    assert cfg == EnvConfig()
+def test_env_defaults():
+    cfg = load_env_config()
+    assert cfg == EnvConfig() == load_env_config({})
     assert cfg.dt == 0.01 and cfg.joint_speed_limit_deg_s == 135.0  # θ̇_max of App. G
     assert cfg.duration_factor == 2.0
 
@@ -349,10 +350,48 @@ def test_to_dict_round_trip():
     assert np.all(np.isfinite(m.omega))
 
 
-def test_shipped_defaults_equal_the_dataclass_defaults():
-    """A mapping passed as ``config=`` is completed with the dataclass defaults, YAML files with
-    the same keys: both must agree, or the env would behave differently by how it was built."""
-    from flexbase_env.config import EnvConfig, RandomManeuverConfig, from_dict, load_yaml
+@pytest.mark.parametrize("rel", sorted(generated_defaults()))
+def test_generated_default_files_are_current(rel):
+    """configs/ files that list defaults are generated from the dataclasses (one copy of each
+    default): the file on disk is the generated text, and it loads back to the defaults."""
+    text = generated_defaults()[rel]
+    assert (Path(CONFIG_DIR) / rel).read_text() == text, f"run `python -m configs` to regenerate {rel}"
+    target = GENERATED_DEFAULTS[rel][0]
+    mod, name = target.split(":")
+    cls = getattr(__import__(mod, fromlist=[name]), name)
+    assert from_dict(cls, parse_yaml(text)) == cls()
 
-    assert from_dict(EnvConfig, load_yaml("env/default.yaml")) == EnvConfig()
-    assert from_dict(RandomManeuverConfig, load_yaml("maneuvers/random.yaml")) == RandomManeuverConfig()
+
+def test_yaml_numbers_as_people_write_them():
+    data = parse_yaml("a: 5e-3\nb: 1.0e9\nc: 3e-4\nd: -2E+2\ne: 1\nf: .5\ng: 1_000\nh: '5e-3'\ni: .inf")
+    assert data == {"a": 5e-3, "b": 1.0e9, "c": 3e-4, "d": -200.0, "e": 1, "f": 0.5, "g": 1000,
+                    "h": "5e-3", "i": float("inf")}
+    assert type(data["e"]) is int and type(data["a"]) is float
+    assert load_env_config(parse_yaml("dt: 5e-3\nsigma_min_tol: 1e-4")).dt == 5e-3
+
+
+def test_yaml_file_with_exponent_numbers(tmp_path):
+    p = tmp_path / "env.yaml"
+    p.write_text("dt: 5e-3\npinv_rtol: 1e-7\nreward: {energy_weight: 2e0}\n")
+    cfg = load_env_config(str(p))
+    assert (cfg.dt, cfg.pinv_rtol, cfg.reward.energy_weight) == (5e-3, 1e-7, 2.0)
+
+
+def test_numpy_scalars_accepted():
+    cfg = load_env_config(dt=np.float64(0.005), substeps=np.int64(4), law=np.str_("gpm"),
+                          reward={"baseline_subtract": np.bool_(True)})
+    assert (cfg.dt, cfg.substeps, cfg.law, cfg.reward.baseline_subtract) == (0.005, 4, "gpm", True)
+    assert type(cfg.substeps) is int and type(cfg.dt) is float
+    assert load_env_config(dt=np.float32(0.01)).dt == pytest.approx(0.01, rel=1e-7)
+    env = gym.make("FlexBase-v0", dt=np.float32(0.01), substeps=np.int64(4))
+    assert env.unwrapped.config.substeps == 4
+    expect(lambda: load_env_config(substeps=np.float64(4.0)), "env.substeps", "integer")
+    expect(lambda: load_env_config(dt=np.bool_(True)), "env.dt", "number")
+    expect(lambda: load_env_config(dt=np.float64("nan")), "env.dt", "(0.0, 1.0]")
+
+
+def test_laws_and_weightings_defined_once():
+    from flexbase_env import laws
+
+    assert laws.LAWS is flexbase_env.config.LAWS and laws.WEIGHTINGS is flexbase_env.config.WEIGHTINGS
+    assert [laws.LAW_IDS[n] for n in flexbase_env.config.LAWS] == list(range(5))

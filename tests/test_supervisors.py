@@ -166,7 +166,7 @@ def test_registry_unknown_name_and_baseline():
         make_supervisor("does_not_exist")
     with pytest.raises(ValueError, match="law"):
         make_supervisor("baseline")
-    with pytest.raises(ValueError, match="plain name"):
+    with pytest.raises(ValueError, match="no such YAML file or run directory"):
         load_supervisor_config("../train/x")
     with pytest.raises(TypeError):
         make_supervisor(3.0)

@@ -14,7 +14,8 @@ pytest.importorskip("stable_baselines3")
 
 from flexbase_env.env import FlexBaseEnv  # noqa: E402
 from supervisors.gamma_map import action_to_gamma  # noqa: E402
-from train.config import DEFAULTS, TrainConfigError, load_config, validate_config  # noqa: E402
+from flexbase_env.config import ConfigError  # noqa: E402
+from train.config import DEFAULTS, load_config, validate_config  # noqa: E402
 from train.wrappers import LogGammaAction, ManeuverCycle, ManeuverMix  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
@@ -90,12 +91,24 @@ def test_maneuver_cycle_runs_each_once():
 
 
 def test_validation_set_disjoint_from_training_draws():
-    from train.ppo import draw_random_maneuvers
+    """With the shipped config's seeds, no validation maneuver is one the training envs draw
+    (env i draws from default_rng(seed + i), see test_env); and the check can fail: a
+    validation seed inside [seed, seed + n_envs) — refused by the config — would repeat the
+    draws of training env 1."""
+    from flexbase_env.maneuver import random_maneuvers
+    from train.ppo import validation_maneuvers
 
-    val = draw_random_maneuvers(99, 3)
-    assert val == draw_random_maneuvers(99, 3)  # seeded
-    train_draws = {m.d_m for s in (3, 4) for m in draw_random_maneuvers(s, 3)}
+    cfg = load_config(REPO / "configs" / "train" / "ppo.yaml")
+    n_draws = 200  # more random episodes than any training env plays in the checks below
+    train_draws = {m.d_m for i in range(cfg["n_envs"])
+                   for m in random_maneuvers(n_draws, cfg["seed"] + i)}
+    val = [m for m in validation_maneuvers(cfg) if not isinstance(m, str)]
+    assert len(val) == cfg["eval"]["n_random"] > 0
     assert not ({m.d_m for m in val} & train_draws)
+    clash = dict(cfg, eval=dict(cfg["eval"], seed=cfg["seed"] + 1))
+    assert {m.d_m for m in validation_maneuvers(clash) if not isinstance(m, str)} <= train_draws
+    with pytest.raises(ConfigError, match="eval.seed: must lie outside"):
+        validate_config(clash)
 
 
 # ------------------------------------------------------------------------ config
@@ -107,7 +120,7 @@ def test_shipped_config_is_valid():
 
 @pytest.mark.parametrize("data, match", [
     ({"n_step": 64}, r"unknown key\(s\) \['n_step'\]; allowed keys are .*'n_steps'"),
-    ({"n_steps": "64"}, r"n_steps: expected an integer in \[2, inf\]"),
+    ({"n_steps": "64"}, r"n_steps: expected an integer in \[2, inf\)"),
     ({"gamma": 1.5}, r"gamma: must be a finite number in \[0.0, 1.0\]"),
     ({"learning_rate": -1.0}, r"learning_rate: must be a finite number in \(0.0, inf"),
     ({"learning_rate": "exp_3"}, r"learning_rate: expected a positive number or 'lin_<number>'"),
@@ -125,7 +138,7 @@ def test_shipped_config_is_valid():
     ({"n_envs": True}, r"n_envs: expected an integer"),
 ])
 def test_config_validation_errors(data, match):
-    with pytest.raises(TrainConfigError, match=match):
+    with pytest.raises(ConfigError, match=match):
         validate_config(data)
 
 

@@ -37,7 +37,7 @@ def run_grid(policy_dir: str | Path, seed: int = TEST_SEED, n_random: int = 20,
     from supervisors import FixedGamma, make_supervisor
     from supervisors.ppo import PPOSupervisor
 
-    from .ppo import draw_random_maneuvers
+    from flexbase_env.maneuver import random_set
 
     # from_dir pairs best_model.zip with best_vecnormalize.pkl itself
     sups = {"PPO": PPOSupervisor.from_dir(policy_dir, prefer_best=prefer_best)}
@@ -45,7 +45,7 @@ def run_grid(policy_dir: str | Path, seed: int = TEST_SEED, n_random: int = 20,
         sups[f"fixed {g:g}"] = FixedGamma(g)
     for c in FUZZY_CASES:
         sups[c] = make_supervisor(c)
-    maneuvers = ["T", "Y"] + draw_random_maneuvers(seed, n_random)
+    maneuvers = ["T", "Y"] + random_set(n_random, seed)
     env = FlexBaseEnv(law=law, weighting=weighting)
     res: dict = {}
     names = []

@@ -1,8 +1,9 @@
 """The training YAML (rl-zoo style PPO hyperparameters plus the env section), validated.
 
 Every key is checked: an unknown key, a wrong type or a value out of range raises
-:class:`TrainConfigError` naming the key (dotted path) and the allowed set or range. Missing
-keys take the defaults of :data:`DEFAULTS`. Example (``configs/train/ppo.yaml``)::
+:class:`~flexbase_env.config.ConfigError` naming the key (dotted path) and the allowed set or
+range. The config is the dataclass :class:`TrainConfig` of the one config engine
+(:mod:`flexbase_env.config`); missing keys take its defaults. Example (``configs/train/ppo.yaml``)::
 
     env:
       law: rw_de
@@ -35,293 +36,178 @@ give distinct maneuvers).
 
 from __future__ import annotations
 
-import copy
-import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
-import yaml
-
-from flexbase_env.config import ConfigError, load_env_config
+from flexbase_env.config import (
+    LAWS,
+    WEIGHTINGS,
+    ConfigError,
+    check_env_overrides,
+    from_dict,
+    number,
+    read_yaml,
+    setting,
+    to_dict,
+)
 from flexbase_env.maneuver import load_random_config
 
-MANEUVER_NAMES = ("T", "Y", "random")
+from .wrappers import check_maneuver_mix
+
 POLICIES = ("MlpPolicy",)
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 VEC_ENV_CLASSES = ("dummy", "subproc")
 
 
-class TrainConfigError(ConfigError):
-    """The training config has an unknown key, a wrong type or a value out of range."""
-
-
-# ------------------------------------------------------------------------ defaults
-DEFAULTS: dict[str, Any] = {
-    "env": {
-        "law": "rw_de",
-        "weighting": "W1",
-        "maneuver_mix": {"T": 0.25, "Y": 0.25, "random": 0.5},
-        "gamma_min": 1.0e-5,
-        "overrides": {},
-        "random_maneuver": None,
-    },
-    "n_envs": 4,
-    "vec_env": "dummy",
-    "n_timesteps": 300_000,
-    "policy": "MlpPolicy",
-    "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "tanh", "log_std_init": 0.0,
-                      "ortho_init": True},
-    "init_action": None,
-    "learning_rate": 3.0e-4,
-    "n_steps": 1024,
-    "batch_size": 256,
-    "gamma": 0.99,
-    "gae_lambda": 0.95,
-    "ent_coef": 0.0,
-    "vf_coef": 0.5,
-    "max_grad_norm": 0.5,
-    "clip_range": 0.2,
-    "n_epochs": 10,
-    "normalize": {"norm_obs": True, "norm_reward": True, "clip_obs": 10.0, "clip_reward": 10.0},
-    "seed": 0,
-    "eval": {"freq": 20_000, "n_random": 8, "seed": 1000, "deterministic": True},
-    "checkpoint_freq": 50_000,
-    "tensorboard": True,
-    "torch_threads": 1,
-    "device": "cpu",
-}
-
-
-# ------------------------------------------------------------------------ checkers
-def _err(path: str, what: str, v: Any) -> TrainConfigError:
-    return TrainConfigError(f"{path}: {what}, got {v!r}")
-
-
-def _int(lo: int | None = None, hi: int | None = None):
-    def check(path: str, v: Any) -> int:
-        rng = f"in [{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise _err(path, f"expected an integer {rng}", v)
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise _err(path, f"must be an integer {rng}", v)
-        return int(v)
-    return check
-
-
-def _float(lo: float | None = None, hi: float | None = None, lo_open=False, hi_open=False):
-    def check(path: str, v: Any) -> float:
-        rng = (f"in {'(' if lo_open or lo is None else '['}{lo if lo is not None else '-inf'}, "
-               f"{hi if hi is not None else 'inf'}{')' if hi_open or hi is None else ']'}")
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise _err(path, f"expected a number {rng}", v)
-        v = float(v)
-        bad = (not math.isfinite(v) or (lo is not None and (v < lo or (lo_open and v == lo)))
-               or (hi is not None and (v > hi or (hi_open and v == hi))))
-        if bad:
-            raise _err(path, f"must be a finite number {rng}", v)
-        return v
-    return check
-
-
-def _bool(path: str, v: Any) -> bool:
-    if not isinstance(v, bool):
-        raise _err(path, "expected true or false", v)
-    return v
-
-
-def _choice(choices: tuple):
-    def check(path: str, v: Any) -> str:
-        if v not in choices:
-            raise _err(path, f"must be one of {list(choices)}", v)
-        return v
-    return check
-
-
-def _schedule(path: str, v: Any):
+# ------------------------------------------------------------------------ custom checks
+def _schedule(path: str, v: Any) -> float | str:
     """A positive number, or ``"lin_<x>"`` (linear decay from x to 0)."""
     if isinstance(v, str):
-        if v.startswith("lin_"):
-            _float(0.0, lo_open=True)(path, _parse_float(path, v[4:]))
-            return v
-        raise _err(path, "expected a positive number or 'lin_<number>'", v)
-    return _float(0.0, lo_open=True)(path, v)
+        if not v.startswith("lin_"):
+            raise ConfigError(f"{path}: expected a positive number or 'lin_<number>', got {v!r}")
+        try:
+            x = float(v[4:])
+        except ValueError:
+            raise ConfigError(f"{path}: expected a positive number or 'lin_<number>', "
+                              f"got {v!r}") from None
+        number(path, x, 0.0, lo_open=True)
+        return v
+    return number(path, v, 0.0, lo_open=True)
 
 
-def _parse_float(path: str, s: str) -> float:
-    try:
-        return float(s)
-    except ValueError:
-        raise _err(path, "expected a positive number or 'lin_<number>'", s) from None
-
-
-def _net_arch(path: str, v: Any):
-    def layers(p, x):
-        if isinstance(x, (str, bytes)) or not isinstance(x, (list, tuple)) or not x:
-            raise _err(p, "expected a non-empty list of layer sizes (integers >= 1)", x)
-        return [_int(1, 4096)(f"{p}[{i}]", n) for i, n in enumerate(x)]
-    if isinstance(v, Mapping):
-        unknown = sorted(set(v) - {"pi", "vf"})
-        if unknown:
-            raise TrainConfigError(f"{path}: unknown key(s) {unknown}; allowed keys are ['pi', 'vf']")
-        return {k: layers(f"{path}.{k}", v[k]) for k in ("pi", "vf") if k in v}
-    return layers(path, v)
-
-
-def _maneuver_mix(path: str, v: Any) -> dict[str, float]:
-    if not isinstance(v, Mapping) or not v:
-        raise _err(path, f"expected a non-empty mapping of {list(MANEUVER_NAMES)} to probabilities", v)
-    out = {}
-    for k, p in v.items():
-        if k not in MANEUVER_NAMES:
-            raise TrainConfigError(f"{path}: unknown maneuver {k!r}; allowed keys are {list(MANEUVER_NAMES)}")
-        out[k] = _float(0.0)(f"{path}.{k}", p)
-    if sum(out.values()) <= 0:
-        raise _err(path, "probabilities must not all be zero", v)
+def _layers(path: str, x: Any) -> list[int]:
+    if isinstance(x, (str, bytes)) or not isinstance(x, (list, tuple)) or not x:
+        raise ConfigError(f"{path}: expected a non-empty list of layer sizes (integers >= 1), got {x!r}")
+    out = []
+    for i, n in enumerate(x):
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 4096:
+            raise ConfigError(f"{path}[{i}]: expected an integer in [1, 4096], got {n!r}")
+        out.append(int(n))
     return out
 
 
-def _env_overrides(path: str, v: Any) -> dict:
-    if v is None:
-        return {}
-    if not isinstance(v, Mapping):
-        raise _err(path, "expected a mapping of env config keys (see configs/env/default.yaml)", v)
-    if "law" in v or "weighting" in v:
-        raise TrainConfigError(f"{path}: set law/weighting in env.law / env.weighting, not in overrides")
-    try:
-        load_env_config(None, **dict(v))
-    except ConfigError as exc:
-        raise TrainConfigError(f"{path}: {exc}") from None
-    return copy.deepcopy(dict(v))
+def _net_arch(path: str, v: Any) -> list[int] | dict[str, list[int]]:
+    """A list of layer sizes, or ``{pi: [...], vf: [...]}``."""
+    if isinstance(v, Mapping):
+        unknown = sorted(set(v) - {"pi", "vf"})
+        if unknown:
+            raise ConfigError(f"{path}: unknown key(s) {unknown}; allowed keys are ['pi', 'vf']")
+        return {k: _layers(f"{path}.{k}", v[k]) for k in ("pi", "vf") if k in v}
+    return _layers(path, v)
 
 
-def _random_maneuver(path: str, v: Any):
+def _overrides(path: str, v: Any) -> dict:
+    return check_env_overrides(path, v, hint="set law/weighting in env.law / env.weighting")
+
+
+def _random_maneuver(path: str, v: Any) -> dict | None:
     if v is None:
         return None
     try:
         load_random_config(v)
     except ConfigError as exc:
-        raise TrainConfigError(f"{path}: {exc}") from None
-    return copy.deepcopy(dict(v))
+        raise ConfigError(f"{path}: {exc}") from None
+    return to_dict(dict(v))
 
 
-def _section(schema: dict):
-    def check(path: str, v: Any) -> dict:
-        if v is None:
-            v = {}
-        if not isinstance(v, Mapping):
-            raise _err(path, f"expected a mapping with keys {sorted(schema)}", v)
-        return _validate(v, schema, path)
-    return check
+# ------------------------------------------------------------------------ the config
+@dataclass(frozen=True)
+class TrainEnvConfig:
+    law: str = setting("rw_de", choices=LAWS)
+    weighting: str = setting("W1", choices=WEIGHTINGS)
+    maneuver_mix: Any = setting(default_factory=lambda: {"T": 0.25, "Y": 0.25, "random": 0.5},
+                                check=check_maneuver_mix)
+    gamma_min: float = setting(1.0e-5, 0.0, 1.0, lo_open=True, hi_open=True)
+    overrides: Any = setting(default_factory=dict, check=_overrides)
+    random_maneuver: Any = setting(None, check=_random_maneuver)
 
 
-def _policy_kwargs_activation(path: str, v: Any) -> str:
-    return _choice(ACTIVATIONS)(path, v)
+@dataclass(frozen=True)
+class PolicyKwargsConfig:
+    net_arch: Any = setting(default_factory=lambda: [64, 64], check=_net_arch)
+    activation_fn: str = setting("tanh", choices=ACTIVATIONS)
+    log_std_init: float = setting(0.0, -20.0, 5.0)
+    ortho_init: bool = True
 
 
-SCHEMA: dict[str, Any] = {
-    "env": _section({
-        "law": _choice(("baseline", "gpm", "mm1", "rpa_de", "rw_de")),
-        "weighting": _choice(("W1", "W2", "W3")),
-        "maneuver_mix": _maneuver_mix,
-        "gamma_min": _float(0.0, 1.0, lo_open=True, hi_open=True),
-        "overrides": _env_overrides,
-        "random_maneuver": _random_maneuver,
-    }),
-    "n_envs": _int(1, 64),
-    "vec_env": _choice(VEC_ENV_CLASSES),
-    "n_timesteps": _int(1),
-    "policy": _choice(POLICIES),
-    "policy_kwargs": _section({
-        "net_arch": _net_arch,
-        "activation_fn": _policy_kwargs_activation,
-        "log_std_init": _float(-20.0, 5.0),
-        "ortho_init": _bool,
-    }),
-    "init_action": lambda p, v: None if v is None else _float(-1.0, 1.0)(p, v),
-    "learning_rate": _schedule,
-    "n_steps": _int(2),
-    "batch_size": _int(2),
-    "gamma": _float(0.0, 1.0),
-    "gae_lambda": _float(0.0, 1.0),
-    "ent_coef": _float(0.0),
-    "vf_coef": _float(0.0),
-    "max_grad_norm": _float(0.0, lo_open=True),
-    "clip_range": _schedule,
-    "n_epochs": _int(1, 1000),
-    "normalize": _section({
-        "norm_obs": _bool,
-        "norm_reward": _bool,
-        "clip_obs": _float(0.0, lo_open=True),
-        "clip_reward": _float(0.0, lo_open=True),
-    }),
-    "seed": _int(0, 2**31 - 1),
-    "eval": _section({
-        "freq": _int(0),
-        "n_random": _int(0, 1000),
-        "seed": _int(0, 2**31 - 1),
-        "deterministic": _bool,
-    }),
-    "checkpoint_freq": _int(0),
-    "tensorboard": _bool,
-    "torch_threads": _int(0, 256),
-    "device": _choice(("cpu", "cuda", "auto")),
-}
+@dataclass(frozen=True)
+class NormalizeConfig:
+    norm_obs: bool = True
+    norm_reward: bool = True
+    clip_obs: float = setting(10.0, 0.0, lo_open=True)
+    clip_reward: float = setting(10.0, 0.0, lo_open=True)
 
 
-def _validate(data: Mapping, schema: dict, path: str = "") -> dict:
-    unknown = sorted(str(k) for k in set(data) - set(schema))
-    if unknown:
-        where = f"{path}: " if path else ""
-        raise TrainConfigError(f"{where}unknown key(s) {unknown}; allowed keys are {sorted(schema)}")
-    return {k: schema[k](f"{path}.{k}" if path else k, v) for k, v in data.items()}
+@dataclass(frozen=True)
+class EvalConfig:
+    freq: int = setting(20_000, 0)
+    n_random: int = setting(8, 0, 1000)
+    seed: int = setting(1000, 0, 2**31 - 1)
+    deterministic: bool = True
 
 
-def _merge(base: dict, over: Mapping) -> dict:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), dict) and k not in ("maneuver_mix", "overrides"):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+@dataclass(frozen=True)
+class TrainConfig:
+    """PPO on FlexBase-v0 (rl-zoo style hyperparameters plus the env section)."""
+
+    _IGNORED_KEYS = ("meta",)  # written by the trainer into the run's config.yaml
+
+    env: TrainEnvConfig = setting(default_factory=TrainEnvConfig)
+    n_envs: int = setting(4, 1, 64)
+    vec_env: str = setting("dummy", choices=VEC_ENV_CLASSES)
+    n_timesteps: int = setting(300_000, 1)
+    policy: str = setting("MlpPolicy", choices=POLICIES)
+    policy_kwargs: PolicyKwargsConfig = setting(default_factory=PolicyKwargsConfig)
+    init_action: Optional[float] = setting(None, -1.0, 1.0)
+    learning_rate: Any = setting(3.0e-4, check=_schedule)
+    n_steps: int = setting(1024, 2)
+    batch_size: int = setting(256, 2)
+    gamma: float = setting(0.99, 0.0, 1.0)
+    gae_lambda: float = setting(0.95, 0.0, 1.0)
+    ent_coef: float = setting(0.0, 0.0)
+    vf_coef: float = setting(0.5, 0.0)
+    max_grad_norm: float = setting(0.5, 0.0, lo_open=True)
+    clip_range: Any = setting(0.2, check=_schedule)
+    n_epochs: int = setting(10, 1, 1000)
+    normalize: NormalizeConfig = setting(default_factory=NormalizeConfig)
+    seed: int = setting(0, 0, 2**31 - 1)
+    eval: EvalConfig = setting(default_factory=EvalConfig)
+    checkpoint_freq: int = setting(50_000, 0)
+    tensorboard: bool = True
+    torch_threads: int = setting(1, 0, 256)
+    device: str = setting("cpu", choices=("cpu", "cuda", "auto"))
+
+    def _check(self, path: str) -> None:
+        if self.batch_size > self.n_steps * self.n_envs:
+            raise ConfigError(
+                f"batch_size: must be <= n_steps * n_envs ({self.n_steps * self.n_envs}), "
+                f"got {self.batch_size}")
+        seed, n_envs, eval_seed = self.seed, self.n_envs, self.eval.seed
+        if seed <= eval_seed < seed + n_envs:
+            raise ConfigError(
+                f"eval.seed: must lie outside the training env seeds [seed, seed + n_envs) = "
+                f"[{seed}, {seed + n_envs}) so that the validation maneuvers are not training "
+                f"draws, got {eval_seed}")
+
+
+#: the defaults as a plain dict (derived from :class:`TrainConfig`, not a second copy)
+DEFAULTS: dict[str, Any] = to_dict(TrainConfig())
 
 
 def validate_config(data: Mapping | None) -> dict:
-    """Check ``data`` against :data:`SCHEMA` and fill in :data:`DEFAULTS` (returns a new dict)."""
-    if data is None:
-        data = {}
-    if not isinstance(data, Mapping):
-        raise TrainConfigError(f"training config: expected a mapping, got {type(data).__name__}")
-    data = {k: v for k, v in data.items() if k != "meta"}  # written by the trainer, ignored
-    checked = _validate(data, SCHEMA)
-    cfg = _merge(DEFAULTS, checked)
-    # cross-key checks
-    if cfg["batch_size"] > cfg["n_steps"] * cfg["n_envs"]:
-        raise TrainConfigError(
-            f"batch_size: must be <= n_steps * n_envs ({cfg['n_steps'] * cfg['n_envs']}), "
-            f"got {cfg['batch_size']}")
-    seed, n_envs, eval_seed = cfg["seed"], cfg["n_envs"], cfg["eval"]["seed"]
-    if seed <= eval_seed < seed + n_envs:
-        raise TrainConfigError(
-            f"eval.seed: must lie outside the training env seeds [seed, seed + n_envs) = "
-            f"[{seed}, {seed + n_envs}) so that the validation maneuvers are not training draws, "
-            f"got {eval_seed}")
+    """Check ``data`` (a mapping; missing keys take the defaults, a ``meta`` key is ignored)
+    and return the complete config as a plain dict (a new one)."""
+    if data is not None and not isinstance(data, Mapping):
+        raise ConfigError(f"training config: expected a mapping, got {type(data).__name__}")
+    cfg = to_dict(from_dict(TrainConfig, data))
     return cfg
 
 
 def load_config(path: str | Path | None = None, **overrides: Any) -> dict:
     """Read and validate a training YAML; ``overrides`` replace top-level keys (CLI flags)."""
-    data: dict = {}
-    if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise TrainConfigError(f"training config file not found: {path}")
-        with open(p) as fh:
-            data = yaml.safe_load(fh) or {}
-        if not isinstance(data, dict):
-            raise TrainConfigError(f"{p}: expected a YAML mapping at top level")
-    data = dict(data)
+    data = dict(read_yaml(path, "training config")) if path is not None else {}
     for k, v in overrides.items():
         if v is not None:
             data[k] = v

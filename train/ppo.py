@@ -18,7 +18,6 @@ See :mod:`train.config` for the seeds and why the validation set is disjoint fro
 from __future__ import annotations
 
 import copy
-import dataclasses
 import platform
 import re
 import sys
@@ -31,9 +30,9 @@ import numpy as np
 import yaml
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0)
-from flexbase_env.config import ManeuverConfig, to_dict
+from flexbase_env.config import to_dict
 from flexbase_env.env import FlexBaseEnv
-from flexbase_env.maneuver import random_maneuvers
+from flexbase_env.maneuver import random_set
 
 from .config import validate_config
 from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
@@ -53,17 +52,12 @@ def env_kwargs(cfg: dict) -> dict:
     return kw
 
 
-def draw_random_maneuvers(seed: int, n: int, random_maneuver=None) -> list[ManeuverConfig]:
-    """``n`` maneuvers of the random generator from the stream ``default_rng(seed)``, exactly as
-    an env seeded with ``seed`` draws them at its first ``n`` resets, named ``random_<seed>_<i>``."""
-    return [dataclasses.replace(m, name=f"random_{seed}_{i}")
-            for i, m in enumerate(random_maneuvers(n, seed, random_maneuver))]
-
-
 def validation_maneuvers(cfg: dict) -> list:
-    """T, Y and ``eval.n_random`` random maneuvers drawn with ``eval.seed``."""
+    """T, Y and ``eval.n_random`` random maneuvers drawn with ``eval.seed`` (``random:N`` of
+    :func:`flexbase_env.maneuver.random_set`, as the evaluation draws them)."""
     ev = cfg["eval"]
-    return ["T", "Y"] + draw_random_maneuvers(ev["seed"], ev["n_random"], cfg["env"].get("random_maneuver"))
+    rnd = random_set(ev["n_random"], ev["seed"], cfg["env"].get("random_maneuver")) if ev["n_random"] else []
+    return ["T", "Y"] + rnd
 
 
 def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:

@@ -9,11 +9,29 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from flexbase_env.config import ConfigError, number
 from supervisors.gamma_map import GAMMA_MIN, action_to_gamma
 
 #: second entropy word of the mix rng, so it is never the env's own ``default_rng(seed)``
 MIX_SEED_TAG = 0x4D4958  # "MIX"
 MANEUVER_NAMES = ("T", "Y", "random")
+
+
+def check_maneuver_mix(path: str, mix: Any) -> dict[str, float]:
+    """A maneuver mix: a non-empty mapping of :data:`MANEUVER_NAMES` to probabilities >= 0,
+    not all zero (ConfigError naming ``path`` otherwise). Used by the training config and by
+    :class:`ManeuverMix`."""
+    if not isinstance(mix, Mapping) or not mix:
+        raise ConfigError(f"{path}: expected a non-empty mapping of {list(MANEUVER_NAMES)} to "
+                          f"probabilities, got {mix!r}")
+    out = {}
+    for k, p in mix.items():
+        if k not in MANEUVER_NAMES:
+            raise ConfigError(f"{path}: unknown maneuver {k!r}; allowed keys are {list(MANEUVER_NAMES)}")
+        out[k] = number(f"{path}.{k}", p, 0.0)
+    if sum(out.values()) <= 0:
+        raise ConfigError(f"{path}: probabilities must not all be zero, got {dict(mix)!r}")
+    return out
 
 
 class LogGammaAction(gym.ActionWrapper):
@@ -45,21 +63,9 @@ class ManeuverMix(gym.Wrapper):
 
     def __init__(self, env: gym.Env, mix: Mapping[str, float], seed: int | None = None) -> None:
         super().__init__(env)
-        if not isinstance(mix, Mapping) or not mix:
-            raise ValueError(f"mix: expected a non-empty mapping of {list(MANEUVER_NAMES)} to "
-                             f"probabilities, got {mix!r}")
-        names, probs = [], []
-        for k, p in mix.items():
-            if k not in MANEUVER_NAMES:
-                raise ValueError(f"mix: unknown maneuver {k!r}; allowed are {list(MANEUVER_NAMES)}")
-            p = float(p)
-            if not np.isfinite(p) or p < 0:
-                raise ValueError(f"mix.{k}: probability must be finite and >= 0, got {p!r}")
-            names.append(k)
-            probs.append(p)
+        checked = check_maneuver_mix("mix", mix)
+        names, probs = list(checked), list(checked.values())
         total = sum(probs)
-        if total <= 0:
-            raise ValueError(f"mix: probabilities must not all be zero, got {dict(mix)!r}")
         self.names = tuple(names)
         self.probs = np.asarray(probs) / total
         self._rng = self._make_rng(seed)
