@@ -20,10 +20,10 @@ from .config import (
 from .maneuver import load_random_config, resolve_maneuver
 from .model import FlexBaseModel
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_GAMMA, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, P_LAW,
+    D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, P_LAW,
 )
-from .simulator import NON_FINITE, OK, STATUS_NAMES, episode_params, reset_diagnostics, run_episode
-from .simulator import fill_observation, step as _step
+from .simulator import OK, STATUS_NAMES, advance, episode_params, reset_diagnostics, run_episode
+from .simulator import fill_observation
 from .task import Reward
 
 _BASELINE_CACHE: dict[bytes, tuple[float, np.ndarray]] = {}
@@ -166,6 +166,13 @@ class FlexBaseEnv(gym.Env):
         self._renderer = None
 
     # ------------------------------------------------------------------ helpers
+    def _bind_state(self, x: np.ndarray, x_prev: np.ndarray, diag: np.ndarray,
+                    diag_prev: np.ndarray, obs: np.ndarray) -> None:
+        """Keep the state, diagnostics and observation in the given arrays (written in place):
+        :class:`~flexbase_env.vector.FlexBaseVectorEnv` passes rows of its batch arrays, so that
+        ``reset`` fills the batch directly."""
+        self._x, self._x_prev, self._diag, self._diag_prev, self._obs = x, x_prev, diag, diag_prev, obs
+
     def _model_for(self, m: ManeuverConfig) -> FlexBaseModel:
         key = (m.payload_mass, m.robot_initial_deg, m.payload_inertia)
         mdl = self._models.get(key)
@@ -253,20 +260,10 @@ class FlexBaseEnv(gym.Env):
         if not np.isfinite(gamma):
             raise ValueError(f"action: γ must be a finite number in [0, 1], got {gamma!r}")
         gamma = min(max(float(gamma), 0.0), 1.0)
-        self._x_prev[:] = self._x
-        self._diag_prev[:] = self._diag
-        status = _step(self.prm, self._x, self._k, gamma, self._hard_limit,
-                       self.config.sigma_min_tol, self._diag)
+        status = advance(self.prm, self._x, self._x_prev, self._diag, self._diag_prev, self._k,
+                         gamma, self._hard_limit, self.config.sigma_min_tol, self._ef_ref, self._obs)
         self._k += 1
         d = self._diag
-        if status == NON_FINITE:
-            # restore the last finite state and its readings; keep what is finite of this step
-            self._x[:] = self._x_prev
-            d[D_EF:D_GAMMA] = self._diag_prev[D_EF:D_GAMMA]
-            bad = ~np.isfinite(d)
-            d[bad] = self._diag_prev[bad]
-            d[D_GAMMA] = gamma
-        fill_observation(self.prm, self._x, d, self._ef_ref, self._obs)
         terminated = status != OK
         truncated = (not terminated) and self._k >= self._n_steps
         ef = d[D_EF] if self._ef_offset is None else d[D_EF] - self._ef_offset[self._k - 1]

@@ -14,7 +14,7 @@ one implementation of the physics.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from . import observation as O
 from .dynamics import base_acceleration, base_energy, chain_terms, integrate, joint_positions, robot_torque, total_energy
@@ -214,6 +214,55 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
     diag[D_TAUSQ] = tausq / j
     diag[D_THD_PEAK] = peak
     return st
+
+
+@njit(cache=True, nogil=True)
+def advance(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs):
+    """One ``FlexBase-v0`` step: :func:`step` from sample k, then, on a non-finite state, restore
+    the last finite state and its readings (keeping what is finite of this step), then the
+    observation. x_prev, diag_prev receive the state and diagnostics before the step. Returns
+    the status. The single env and the batched kernels below both call this."""
+    for i in range(2 * N):
+        x_prev[i] = x[i]
+    for i in range(N_DIAG):
+        diag_prev[i] = diag[i]
+    status = step(prm, x, k, gamma, hard_limit, sigma_tol, diag)
+    if status == NON_FINITE:
+        for i in range(2 * N):
+            x[i] = x_prev[i]
+        for i in range(D_EF, D_GAMMA):
+            diag[i] = diag_prev[i]
+        for i in range(N_DIAG):
+            if not np.isfinite(diag[i]):
+                diag[i] = diag_prev[i]
+        diag[D_GAMMA] = gamma
+    fill_observation(prm, x, diag, ef_ref, obs)
+    return status
+
+
+@njit(cache=True, nogil=True)
+def advance_batch(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs,
+                  active, status):
+    """:func:`advance` for every env i with ``active[i]`` (rows of the arrays; k[i] += 1);
+    status[i] = its status (OK for inactive envs)."""
+    for i in range(x.shape[0]):
+        status[i] = OK
+        if active[i]:
+            status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
+                                hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
+            k[i] += 1
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def advance_batch_parallel(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol,
+                           ef_ref, obs, active, status):
+    """:func:`advance_batch` with the envs spread over numba's threads (``prange``)."""
+    for i in prange(x.shape[0]):
+        status[i] = OK
+        if active[i]:
+            status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
+                                hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
+            k[i] += 1
 
 
 @njit(cache=True, nogil=True)
