@@ -23,4 +23,5 @@ __version__ = "0.1.0"
 if "FlexBase-v0" not in registry:
     # No registry TimeLimit: the episode length depends on the maneuver (duration_factor * T_m)
     # and the env truncates itself at the end of the settling period.
-    register(id="FlexBase-v0", entry_point="flexbase_env.env:FlexBaseEnv")
+    register(id="FlexBase-v0", entry_point="flexbase_env.env:FlexBaseEnv",
+             vector_entry_point="flexbase_env.vector:FlexBaseVectorEnv")
