@@ -23,7 +23,7 @@ from gymnasium.vector.utils import batch_space
 from . import observation as O
 from .env import FlexBaseEnv
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_THDD, D_U, N_DIAG, N_PARAMS, P_DT,
+    D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, N_PARAMS,
 )
 from .simulator import STATUS_NAMES, advance_batch, advance_batch_parallel
 from .task import reward_terms
@@ -99,6 +99,7 @@ class FlexBaseVectorEnv(VectorEnv):
         cfgs = [env.config for env in self.envs]
         self._hard = np.array([env._hard_limit for env in self.envs])
         self._tol = np.array([c.sigma_min_tol for c in cfgs])
+        self._dt = np.array([c.dt for c in cfgs])
         self._thd_limit = np.array([env._thd_limit for env in self.envs])
         self._w = np.array([[c.reward.energy_weight, c.reward.speed_weight,
                              c.reward.termination_weight] for c in cfgs]).T.copy()
@@ -212,13 +213,15 @@ class FlexBaseVectorEnv(VectorEnv):
                                      remaining, *self._w)
         rewards = np.where(active, r_e + r_s + r_t, 0.0)
         step_info = {
-            "t": self._k * self._prm[:, P_DT],
+            "t": self._k * self._dt,
             "gamma": gamma,
             "u": d[:, D_U].copy(),
             "theta_dd_cmd": d[:, D_THDD:D_THDD + 3].copy(),
             "q": self._x[:, :5].copy(),
             "qd": self._x[:, 5:].copy(),
             "tau": d[:, D_TAU:D_TAU + 3].copy(),
+            "tau_sq": d[:, D_TAUSQ].copy(),
+            "thetad_peak": d[:, D_THD_PEAK].copy(),
             "base_energy": d[:, D_EF].copy(),
             "tracking_error": d[:, D_ERR].copy(),
             "B_norm": d[:, D_BNORM].copy(),

@@ -110,6 +110,19 @@ def test_random_maneuvers_seeded_per_env_and_reward_options():
     assert seen["truncations"] >= n, seen  # every env went through at least one new draw
 
 
+def test_fidelity_options_per_env():
+    """control_dt (dt = n·control_dt), the B⁺ metric and the payload inertia, per env."""
+    heavy = {**SHORT, "payload_inertia": 300.0}
+    kwargs = [{"control_dt": cdt, "wrench_metric": wm, "modal_mass": mm, "maneuver": m}
+              for cdt, wm, mm, m in [(None, "joint", "structure", SHORT),
+                                     (0.005, "modal", "structure", heavy),
+                                     (0.0025, "modal", "coupled", "T"),
+                                     (0.005, "joint", "coupled", heavy)]]
+    g = _random_gammas(np.random.default_rng(5), 150, len(kwargs))
+    seen = _compare(kwargs, g, AutoresetMode.NEXT_STEP, seed=1)
+    assert seen["terminations"] + seen["truncations"] >= 2, seen
+
+
 def test_parallel_kernel_and_disabled_autoreset_with_reset_mask():
     n = 4
     kwargs = [{"maneuver": SHORT, "law": law} for law in ("rw_de", "gpm", "mm1", "rpa_de")]
