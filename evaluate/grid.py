@@ -49,7 +49,7 @@ from flexbase_env.config import check_env_overrides as _check_env
 from flexbase_env.maneuver import EVALUATION_SEED
 
 #: bump when the content or meaning of a result file changes (invalidates every cached run)
-RESULT_VERSION = 1
+RESULT_VERSION = 2
 #: seed of the evaluation's random maneuvers. Training must use OTHER seeds (train/config.py
 #: seeds its envs with seed + i, i < n_envs, default seed 0, and its validation set with 1000).
 DEFAULT_RANDOM_SEED = EVALUATION_SEED

@@ -3,8 +3,10 @@
 Normalisation (the thesis' §6): every figure of :data:`flexbase_env.metrics.NORMALISED` is
 divided by the same figure of the baseline run (law ``baseline``, u = 0) of the same maneuver
 and env settings, so the baseline row is 1 and values above 1 are worse than the baseline.
-A run that went unstable ended early: its energy figures cover only the time up to the
-instability and are not comparable (the tables mark it).
+A run that went unstable ended early: its figures cover only the time up to the instability,
+so it is never counted as a reduction. Its normalised cells are empty (the raw figures stay in
+the CSV with the ``unstable`` flag and ``t_unstable``), the tables and plot legends mark it, and
+aggregates are taken over the runs a supervisor completed, with a "stable on k/N" count.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from flexbase_env.metrics import NORMALISED, EpisodeMetrics, normalise
 from .grid import BASELINE
 
 #: raw metrics kept in the CSV
-RAW = ("e", "CE", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral", "Ef_mean")
+RAW = ("e", "CE", "CE_episode", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral", "Ef_mean")
 #: (column key, header) of the Markdown / terminal table
 TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("maneuver", "maneuver"), ("law", "law"), ("weighting", "W"), ("supervisor", "supervisor"),
@@ -37,6 +39,8 @@ CSV_COLUMNS = ("maneuver", "law", "weighting", "supervisor", "gamma", "unstable"
                "termination_reason", "n_steps", *RAW, *(f"{k}_norm" for k in NORMALISED), "key")
 AGG_NORM = ("e_norm", "CE_norm", "peak_speed_norm", "Ef_integral_norm", "Ef_peak_norm",
             "Ef_final_norm")
+#: normalised figure keys (emptied for an unstable run)
+NORM_KEYS = tuple(f"{k}_norm" for k in NORMALISED)
 RANDOM_PREFIX = "random_"
 
 
@@ -74,6 +78,8 @@ def metric_rows(results: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
         }
         row.update({k: getattr(m, k) for k in RAW})
         row.update(normalise(m, base[s["group"]]))
+        if m.unstable:  # truncated figures: never a reduction
+            row.update({k: None for k in NORM_KEYS})
         row["unstable_text"] = f"yes @{m.t_unstable:.2f} s" if m.unstable else "no"
         rows.append(row)
     return rows
@@ -137,8 +143,9 @@ def write_csv(path: str | Path, rows: Sequence[Mapping[str, Any]], columns: Sequ
 # ------------------------------------------------------------------------------ random set
 def random_aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Per (law, weighting, supervisor) over the random maneuvers (``random_*``): the number of
-    maneuvers, how many went unstable, the mean of each normalised figure (over all of them,
-    unstable ones included) and the largest peak joint speed (deg/s)."""
+    maneuvers, how many went unstable, "stable on k/N", the mean of each normalised figure over
+    the runs the supervisor completed (unstable runs excluded: NaN if none completed) and the
+    largest peak joint speed (deg/s) of the completed runs."""
     groups: "OrderedDict[tuple, list]" = OrderedDict()
     for r in rows:
         if str(r["maneuver"]).startswith(RANDOM_PREFIX):
@@ -148,21 +155,23 @@ def random_aggregate(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         agg: dict[str, Any] = {"maneuvers": f"random ({len(rs)})", "law": law, "weighting": w,
                                "supervisor": sup, "n": len(rs),
                                "n_unstable": sum(bool(r["unstable"]) for r in rs)}
+        ok = [r for r in rs if not r["unstable"]]
+        agg["stable"] = f"{len(ok)}/{len(rs)}"
         for k in AGG_NORM:
-            v = np.array([r[k] for r in rs], dtype=float)
+            v = np.array([np.nan if r[k] is None else r[k] for r in ok], dtype=float)
             agg[f"mean_{k}"] = float(np.nanmean(v)) if np.any(np.isfinite(v)) else float("nan")
-        agg["max_peak_speed"] = float(max(r["peak_speed"] for r in rs))
+        agg["max_peak_speed"] = float(max(r["peak_speed"] for r in ok)) if ok else float("nan")
         out.append(agg)
     return out
 
 
-AGG_COLUMNS = ("maneuvers", "law", "weighting", "supervisor", "n", "n_unstable",
+AGG_COLUMNS = ("maneuvers", "law", "weighting", "supervisor", "n", "n_unstable", "stable",
                *(f"mean_{k}" for k in AGG_NORM), "max_peak_speed")
 
 
 def aggregate_markdown(agg: Sequence[Mapping[str, Any]]) -> str:
-    headers = ["maneuvers", "law", "W", "supervisor", "n", "unstable",
-               *(f"mean {k}" for k in AGG_NORM), "max peak_speed (deg/s)"]
+    headers = ["maneuvers", "law", "W", "supervisor", "n", "unstable", "stable on",
+               *(f"mean {k} (stable runs)" for k in AGG_NORM), "max peak_speed (deg/s, stable runs)"]
     body = [[fmt(a[c]) for c in AGG_COLUMNS] for a in agg]
     right = [False] * 4 + [True] * (len(headers) - 4)
     return markdown_table(headers, body, right)
@@ -257,15 +266,18 @@ def write_report(results: Sequence[Mapping[str, Any]], out_dir: str | Path,
         "markdown": out_dir / "metrics.md",
     }
     agg = random_aggregate(rows)
-    text = ["# Metrics (normalised by the baseline run of each maneuver)", "", md, ""]
+    text = ["# Metrics (normalised by the baseline run of each maneuver)", "",
+            "CE: eq. (125), mean τᵀτ over the maneuver [0, T_m]; peak_speed: over the whole "
+            "episode. Unstable runs: normalised cells empty (figures truncated at the "
+            "instability, never a reduction).", "", md, ""]
     if agg:
         amd = aggregate_markdown(agg)
         paths["aggregate_csv"] = write_csv(out_dir / "random_aggregate.csv", agg, AGG_COLUMNS)
         paths["aggregate_markdown"] = out_dir / "random_aggregate.md"
         paths["aggregate_markdown"].write_text(
             "# Random maneuvers: mean of the normalised figures\n\n" + amd + "\n")
-        text += ["## Random maneuvers (mean over the set; unstable runs counted, their figures "
-                 "cover the time up to the instability)", "", amd, ""]
+        text += ["## Random maneuvers (means over the runs each supervisor completed; unstable "
+                 "runs excluded and counted in 'stable on k/N')", "", amd, ""]
     else:
         amd = ""
     paths["markdown"].write_text("\n".join(text))

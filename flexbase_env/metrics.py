@@ -10,9 +10,11 @@ import numpy as np
 
 @dataclass
 class EpisodeRecord:
-    """Per-step histories of one episode (row k: after step k, at t = (k+1) Δt)."""
+    """Per-step histories of one episode (row k: after step k, at t = (k+1) Δt). ``T_m`` is the
+    maneuver time that bounds the control effort of eq. (125) (None: the whole record)."""
 
     dt: float
+    T_m: float | None = None
     t: list = field(default_factory=list)
     base_energy: list = field(default_factory=list)
     tracking_error: list = field(default_factory=list)
@@ -56,14 +58,18 @@ class EpisodeRecord:
 class EpisodeMetrics:
     """Performance figures of one episode.
 
-    ``e`` mean RSS inertial tracking error (eq. 124, m); ``CE`` control effort, mean τᵀτ
-    (eq. 125, N²m²); ``peak_speed`` largest robot joint speed (deg/s); ``Ef_peak``,
+    ``e`` mean RSS inertial tracking error over the episode (eq. 124, m); ``CE`` control effort,
+    eq. (125): the mean of τᵀτ over the maneuver [0, T_m] (N²m²; the steps that start before
+    T_m); ``CE_episode`` the same mean over the whole episode (maneuver + settling);
+    ``peak_speed`` largest robot joint speed over the whole episode [0, duration] (deg/s, the
+    ends of every control period); ``Ef_peak``,
     ``Ef_final``, ``Ef_integral`` (J, J, J·s) the base energy E_f (eq. 70); ``unstable`` whether
     the episode ended by instability, at ``t_unstable`` (s, NaN if stable).
     """
 
     e: float
     CE: float
+    CE_episode: float
     peak_speed: float
     Ef_peak: float
     Ef_final: float
@@ -79,7 +85,8 @@ class EpisodeMetrics:
 
 
 #: figures that the thesis normalises by the baseline run, plus the base-energy figures
-NORMALISED = ("e", "CE", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral", "Ef_mean")
+NORMALISED = ("e", "CE", "CE_episode", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral",
+              "Ef_mean")
 
 
 def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
@@ -90,9 +97,14 @@ def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
         raise ValueError("episode_metrics: the record has no steps")
     ef = a["base_energy"]
     unstable = bool(record.termination_reason)
+    tau_sq = a["tau_sq"]
+    if record.T_m is not None:
+        # row k covers [t_k - Δt, t_k): keep the steps that start inside [0, T_m)
+        tau_sq = tau_sq[a["t"] - record.dt < record.T_m - 1e-9 * record.dt]
     return EpisodeMetrics(
         e=float(np.mean(a["tracking_error"])),
-        CE=float(np.mean(a["tau_sq"])),
+        CE=float(np.mean(tau_sq)),
+        CE_episode=float(np.mean(a["tau_sq"])),
         peak_speed=float(np.rad2deg(np.max(a["thetad_peak"]))),
         Ef_peak=float(np.max(ef)),
         Ef_final=float(ef[-1]),

@@ -20,7 +20,7 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
     obs, info = env.reset(seed=seed, options=options)
     if hasattr(supervisor, "reset"):
         supervisor.reset()
-    record = EpisodeRecord(dt=env.unwrapped.config.dt)
+    record = EpisodeRecord(dt=env.unwrapped.config.dt, T_m=env.unwrapped.maneuver.T_m)
     state = None
     start = np.ones((1,), dtype=bool)
     while True:

@@ -16,8 +16,8 @@ TAU = [[1.0, 2.0, 2.0], [0.0, 0.0, 3.0], [1.0, 1.0, 1.0], [2.0, 0.0, 0.0]]  # τ
 THETAD = [[0.1, 0.0, 0.0], [0.0, -np.pi / 2, 0.2], [0.3, 0.0, 0.0], [0.0, 0.0, 0.5]]  # rad/s
 
 
-def make_record(reasons=("", "", "", "")) -> EpisodeRecord:
-    rec = EpisodeRecord(dt=DT)
+def make_record(reasons=("", "", "", ""), T_m=None) -> EpisodeRecord:
+    rec = EpisodeRecord(dt=DT, T_m=T_m)
     for k in range(4):
         rec.append({
             "t": DT * (k + 1),
@@ -46,6 +46,14 @@ def test_hand_computed_metrics_stable():
     assert math.isnan(m.t_unstable)
     assert m.n_steps == 4
     assert m.termination_reason == ""
+
+
+def test_control_effort_is_over_the_maneuver():
+    """Eq. (125): CE is the mean τᵀτ over [0, T_m]; rows 0, 1 start at 0 and 0.1 s < T_m = 0.2 s."""
+    m = episode_metrics(make_record(T_m=0.2))
+    assert m.CE == pytest.approx((9 + 9) / 2)
+    assert m.CE_episode == pytest.approx((9 + 9 + 3 + 4) / 4)
+    assert episode_metrics(make_record(T_m=0.25)).CE == pytest.approx((9 + 9 + 3) / 3)
 
 
 def test_instability_flag_and_time():
