@@ -105,9 +105,11 @@ def _read_yaml(path: str, _mtime_ns: int) -> dict:
 # ------------------------------------------------------------------------------ field specs
 def _rng(lo: float | None = None, hi: float | None = None, *, lo_open=False, hi_open=False,
          length: int | None = None, choices: tuple | None = None, nonempty: bool = False,
-         check: Callable[[str, Any], Any] | None = None, doc: str = "") -> dict:
+         check: Callable[[str, Any], Any] | None = None, doc: str = "",
+         required: bool = False) -> dict:
     return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "length": length,
-            "choices": choices, "nonempty": nonempty, "check": check, "doc": doc}
+            "choices": choices, "nonempty": nonempty, "check": check, "doc": doc,
+            "required": required}
 
 
 def setting(default: Any = dataclasses.MISSING, lo: float | None = None, hi: float | None = None,
@@ -115,7 +117,8 @@ def setting(default: Any = dataclasses.MISSING, lo: float | None = None, hi: flo
     """A config field: its default (or ``default_factory``; none = required), the allowed
     range ``[lo, hi]`` (``lo_open``/``hi_open`` exclude an end), ``length`` of a list,
     ``choices`` of a string, ``nonempty`` for a list, a ``check(path, value) -> value`` run after
-    the type check, and ``doc`` (the comment of the generated YAML)."""
+    the type check, ``doc`` (the comment of the generated YAML), and ``required`` (a mapping
+    must give the key although the Python constructor has a default)."""
     return field(default=default, default_factory=default_factory, metadata=_rng(lo, hi, **kw))
 
 
@@ -289,7 +292,8 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, path: str = "") -> T
         sub = f"{path}.{key}" if path else key
         if key in data:
             kwargs[key] = _convert(sub, hints[key], data[key], f.metadata or _rng())
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+        elif (f.metadata or {}).get("required") or (f.default is dataclasses.MISSING
+                                                     and f.default_factory is dataclasses.MISSING):
             raise ConfigError(f"{sub}: required key is missing")
     obj = cls(**kwargs)
     check = getattr(obj, "_check", None)
@@ -378,18 +382,34 @@ class ModelConfig:
     robot_initial_deg: tuple[float, ...] = setting(lo=-360.0, hi=360.0, length=3)
 
 
+#: Largest payload (kg): about the SRMS's rated in-orbit payload (65,000 lb ≈ 29,500 kg). Beyond
+#: it the base mass matrix is dominated by the rank-one payload term and loses precision.
+PAYLOAD_MAX = 30000.0
+#: Largest payload rotational inertia about the end-effector (kg·m²): a PAYLOAD_MAX rod as long
+#: as the Shuttle's payload bay (18 m) about its end, m L²/3 ≈ 3.2e6.
+PAYLOAD_INERTIA_MAX = 5e6
+#: Shortest maneuver (s): the command (eq. 126) is one sine period over T_m.
+T_M_MIN = 0.1
+
+
 @dataclass(frozen=True)
 class ManeuverConfig:
     """A point-to-point maneuver (eq. 126): move the end-effector by ``d_m`` (in {X0}) in
     ``T_m`` seconds carrying ``payload_mass`` (centre of mass at the end-effector) of rotational
     inertia ``payload_inertia`` about the end-effector (App. B's I_z4; 0 = the concentrated
-    mass of §5); optional start configuration of the robot."""
+    mass of §5); optional start configuration of the robot.
+
+    In a mapping, ``payload_mass``, ``d_m`` and ``T_m`` are required (a missing one is an error,
+    not a null maneuver); the defaults below serve the Python constructor only. Whether the path
+    stays inside the robot's reach depends on the model and is checked by the env
+    (:func:`flexbase_env.maneuver.check_reach`)."""
 
     name: str = "custom"
-    payload_mass: float = _num(0.0, 0.0)
-    payload_inertia: float = _num(0.0, 0.0)
-    d_m: tuple[float, ...] = field(default=(0.0, 0.0), metadata=_rng(-4.0, 4.0, length=2))
-    T_m: float = _num(3.0, 0.0, 600.0, lo_open=True)
+    payload_mass: float = setting(0.0, 0.0, PAYLOAD_MAX, required=True, doc="kg")
+    payload_inertia: float = setting(0.0, 0.0, PAYLOAD_INERTIA_MAX, doc="kg m^2")
+    d_m: tuple[float, ...] = setting((0.0, 0.0), -4.0, 4.0, length=2, required=True,
+                                     doc="m, in {X0}")
+    T_m: float = setting(3.0, T_M_MIN, 600.0, required=True, doc="s")
     robot_initial_deg: typing.Optional[tuple[float, ...]] = field(
         default=None, metadata=_rng(-360.0, 360.0, length=3))
 
@@ -399,11 +419,12 @@ class RandomManeuverConfig:
     """Ranges of the seeded random-maneuver generator (uniform in each range). Paths that leave
     the workspace band (0.35 m .. 1.85 m from the robot base) are redrawn."""
 
-    payload_mass: tuple[float, ...] = setting((0.0, 1200.0), 0.0, length=2, doc="kg")
+    payload_mass: tuple[float, ...] = setting((0.0, 1200.0), 0.0, PAYLOAD_MAX, length=2,
+                                              doc="kg")
     distance: tuple[float, ...] = setting((0.2, 1.15), 0.0, 4.0, length=2, doc="m, |d_m|")
     direction_deg: tuple[float, ...] = setting((135.0, 225.0), -360.0, 360.0, length=2,
                                                doc="direction of d_m in {X0}")
-    T_m: tuple[float, ...] = setting((2.5, 4.5), 0.1, 600.0, length=2, doc="s")
+    T_m: tuple[float, ...] = setting((2.5, 4.5), T_M_MIN, 600.0, length=2, doc="s")
 
     def _check(self, path: str) -> None:
         pre = path + "." if path else ""
@@ -433,8 +454,11 @@ class EnvConfig:
     law: str = setting("rw_de", choices=LAWS, doc=" | ".join(LAWS) + "   (Table III)")
     weighting: str = setting("W1", choices=WEIGHTINGS,
                              doc="W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)")
-    dt: float = setting(0.01, 0.0, 1.0, lo_open=True,
-                        doc="s, env step: the supervisor's decision period (gamma held over it)")
+    dt: float = setting(0.01, 1e-4, 0.05,
+                        doc="s, env step: the supervisor's decision period (gamma held over it); "
+                            "<= 0.05: the held theta_dd resolves the fastest base mode (23.3 "
+                            "rad/s unloaded, period 0.27 s); >= 1e-4 (episodes are capped at "
+                            "1e6 steps too)")
     control_dt: typing.Optional[float] = setting(
         None, 0.0, 1.0, lo_open=True,
         doc="s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; "

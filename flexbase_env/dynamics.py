@@ -135,6 +135,10 @@ def base_acceleration(prm, q, qd, thdd, M, h, g, pdd):
         f0 -= M[0, 2 + j] * thdd[j]
         f1 -= M[1, 2 + j] * thdd[j]
     det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    if not det > 0.0:  # M_pp is positive definite; a lost one is reported as non-finite
+        pdd[0] = np.nan
+        pdd[1] = np.nan
+        return
     pdd[0] = (M[1, 1] * f0 - M[0, 1] * f1) / det
     pdd[1] = (M[0, 0] * f1 - M[1, 0] * f0) / det
 

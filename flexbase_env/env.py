@@ -17,7 +17,8 @@ from .config import (
     load_env_config,
     load_model_config,
 )
-from .maneuver import load_random_config, resolve_maneuver
+from .config import ConfigError
+from .maneuver import check_reach, load_random_config, resolve_maneuver
 from .model import FlexBaseModel
 from .params import (
     D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, P_LAW,
@@ -28,6 +29,11 @@ from .task import Reward
 
 _BASELINE_CACHE: dict[bytes, tuple[float, np.ndarray]] = {}
 _BASELINE_CACHE_MAX = 512
+#: longest episode (steps): the baseline run at reset keeps a history of N_DIAG floats per step
+#: (144 MB at this cap)
+MAX_EPISODE_STEPS = 1_000_000
+#: fewest sampling periods per maneuver: the command (eq. 126) is one sine period over T_m
+MIN_MANEUVER_STEPS = 10
 
 
 class FlexBaseEnv(gym.Env):
@@ -46,12 +52,13 @@ class FlexBaseEnv(gym.Env):
     | 0   | γ, weight of u_SRM in eq. (100) | 0   | 1   |
 
     ``Box(0, 1, (1,), float32)``. Values outside [0, 1] are clipped to it; a non-finite action
-    raises ``ValueError``. γ = 1: every law reduces to the joint-speed-minimising u_SRM (eq. 104);
+    raises ``ValueError``, a non-numeric one (a string, ``None``, a bool) ``TypeError``. γ = 1: every law reduces to the joint-speed-minimising u_SRM (eq. 104);
     γ → 0: pure base-vibration control (GPM → baseline, MM-family → feedback linearisation).
 
     ## Observation Space
 
-    ``Box(-inf, inf, (19,), float32)``; every entry is finite (clipped to ±1e6).
+    ``Box(-1e6, 1e6, (19,), float32)`` (γ_prev in [0, 1]): every entry is clipped to ±1e6 and a
+    non-finite reading is reported as 0.
 
     | Num   | Observation                                           | Unit   |
     |-------|-------------------------------------------------------|--------|
@@ -95,6 +102,8 @@ class FlexBaseEnv(gym.Env):
     - Termination (``info["termination_reason"]``): ``"joint_speed_limit"`` (a robot joint speed
       beyond ``hard_speed_limit_deg_s``, default 360 °/s), ``"singular_jacobian"`` (σ_min(J) below
       ``sigma_min_tol``), ``"non_finite"`` (the state is restored to the last finite one).
+    - Stepping after the episode ended (or before the first reset) raises ``RuntimeError``:
+      call ``reset()``.
     - Truncation: at the end of the settling period, t = ``duration_factor``·T_m (default 2·T_m,
       i.e. 600 steps for T, 700 for Y at Δt = 0.01 s). The episode length depends on the maneuver,
       so the limit is the env's own rather than a registry ``TimeLimit``.
@@ -113,6 +122,11 @@ class FlexBaseEnv(gym.Env):
     | ``**overrides`` | | any ``EnvConfig`` key, e.g. ``dt=0.005``, ``joint_speed_limit_deg_s=90`` |
 
     ``reset(options={"maneuver": ...})`` switches the maneuver for that episode.
+
+    A maneuver is checked at construction (given ones) and at every reset (all): its path must
+    stay strictly inside the robot's reach (:func:`~flexbase_env.maneuver.check_reach`), the
+    initial pose must not be singular (σ_min(J) > ``sigma_min_tol``), and the episode must span
+    at least ``MIN_MANEUVER_STEPS`` samples of the maneuver and at most ``MAX_EPISODE_STEPS``.
 
     ## Version History
 
@@ -142,14 +156,14 @@ class FlexBaseEnv(gym.Env):
                              f"got {render_mode!r}")
         self.render_mode = render_mode
         self._maneuver_spec = maneuver
-        if not (isinstance(maneuver, str) and maneuver == "random"):
-            resolve_maneuver(maneuver)  # validate eagerly
         self.reward_fn = Reward(self.config.reward)
         self.action_space = spaces.Box(0.0, 1.0, (1,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (O.OBS_DIM,), np.float32)
+        self.observation_space = spaces.Box(*O.bounds(), (O.OBS_DIM,), np.float32)
         self._hard_limit = float(np.deg2rad(self.config.hard_speed_limit_deg_s))
         self._thd_limit = float(np.deg2rad(self.config.joint_speed_limit_deg_s))
         self._models: dict[tuple, FlexBaseModel] = {}
+        if not (isinstance(maneuver, str) and maneuver == "random"):
+            self._check_episode(resolve_maneuver(maneuver))  # validate eagerly
         self._obs = np.zeros(O.OBS_DIM, np.float32)
         self._diag = np.zeros(N_DIAG)
         self._x = np.zeros(10)
@@ -162,6 +176,7 @@ class FlexBaseEnv(gym.Env):
         self.prm: np.ndarray | None = None
         self._k = 0
         self._n_steps = 0
+        self._done = False
         self._ee_trace: list[np.ndarray] = []
         self._renderer = None
 
@@ -183,6 +198,35 @@ class FlexBaseEnv(gym.Env):
                                 m.payload_inertia)
             self._models[key] = mdl
         return mdl
+
+    def _check_episode(self, m: ManeuverConfig) -> int:
+        """Validate a maneuver against the model and the sampling (class docstring, Arguments);
+        return the episode's number of steps."""
+        cfg = self.config
+        n_man = m.T_m / cfg.dt
+        n_steps = int(round(cfg.duration_factor * n_man))
+        if n_man < MIN_MANEUVER_STEPS:
+            raise ConfigError(f"maneuver {m.name!r}: T_m = {m.T_m} s spans {n_man:.3g} sampling "
+                              f"periods of dt = {cfg.dt} s; at least {MIN_MANEUVER_STEPS} needed "
+                              f"(longer T_m or smaller dt)")
+        if n_steps > MAX_EPISODE_STEPS:
+            raise ConfigError(f"maneuver {m.name!r}: duration_factor·T_m/dt = {cfg.duration_factor}"
+                              f"·{m.T_m}/{cfg.dt} = {n_steps} steps, more than MAX_EPISODE_STEPS ="
+                              f" {MAX_EPISODE_STEPS} (larger dt, shorter T_m or duration_factor)")
+        mdl = self._model_for(m)
+        self._check_pose(mdl)
+        check_reach(m, mdl.ee_position_relative(mdl.theta_initial), mdl.lengths[2:])
+        return n_steps
+
+    def _check_pose(self, mdl: FlexBaseModel) -> None:
+        """Reject a singular initial robot pose, σ_min(J(θ0)) <= ``sigma_min_tol``."""
+        theta0 = mdl.theta_initial
+        smin = float(np.min(mdl.jacobian_singular_values(theta0)))
+        if not smin > self.config.sigma_min_tol:
+            raise ConfigError(
+                f"robot_initial_deg: the initial pose {list(np.round(np.rad2deg(theta0), 6))} deg "
+                f"is singular: σ_min(J) = {smin:.3g} m <= sigma_min_tol = "
+                f"{self.config.sigma_min_tol} m")
 
     def _baseline_run(self) -> tuple[float, np.ndarray]:
         """(time-mean E_f, E_f history) of the baseline law on the current maneuver, cached per
@@ -227,18 +271,22 @@ class FlexBaseEnv(gym.Env):
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self.prm = None  # a reset that fails on a bad maneuver leaves the env un-reset
         spec = self._maneuver_spec
         if options and "maneuver" in options:
             spec = options["maneuver"]
         x0_rel = None
         if isinstance(spec, str) and spec == "random":
             base = self._model_for(ManeuverConfig())
+            self._check_pose(base)
             x0_rel = base.ee_position_relative(base.theta_initial)
-        self.maneuver = resolve_maneuver(spec, self.np_random, x0_rel, self.random_config)
+        maneuver = resolve_maneuver(spec, self.np_random, x0_rel, self.random_config)
+        self._n_steps = self._check_episode(maneuver)
+        self.maneuver = maneuver
         self.model = self._model_for(self.maneuver)
         self.prm = episode_params(self.model, self.maneuver, self.config)
-        self._n_steps = int(round(self.config.duration_factor * self.maneuver.T_m / self.config.dt))
         self._k = 0
+        self._done = False
         self._x[:5] = self.model.reference_configuration
         self._x[5:] = 0.0
         self._ef_ref, ef_base = self._baseline_run()
@@ -253,7 +301,14 @@ class FlexBaseEnv(gym.Env):
     def step(self, action):
         if self.prm is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if self._done:
+            raise RuntimeError("step() after the episode ended (terminated or truncated): "
+                               "call reset() first")
+        raw = None if action is None or isinstance(action, (str, bytes)) else np.asarray(action)
+        if raw is None or raw.dtype.kind not in "iuf":
+            raise TypeError(f"action: expected a number or a numeric array of shape (1,) (the "
+                            f"weight γ), got {type(action).__name__} {action!r}")
+        a = raw.astype(np.float64).reshape(-1)
         if a.shape != (1,):
             raise ValueError(f"action: expected shape (1,) (the weight γ), got {np.shape(action)}")
         gamma = a[0]
@@ -266,6 +321,7 @@ class FlexBaseEnv(gym.Env):
         d = self._diag
         terminated = status != OK
         truncated = (not terminated) and self._k >= self._n_steps
+        self._done = terminated or truncated
         ef = d[D_EF] if self._ef_offset is None else d[D_EF] - self._ef_offset[self._k - 1]
         r_e, r_s, r_t = self.reward_fn(ef / self._ef_ref, self._x[7:10], self._thd_limit,
                                        self._n_steps - self._k if terminated else 0)

@@ -143,7 +143,8 @@ def redundancy_law(prm, q, qd, M, h, xdd, gamma, law_id, w_id, out):
             swthd += swi * thetad[i]
             swthddp += swi * thdd_p[i]
         btpd = B0 * qd[0] + B1 * qd[1]
-        u_gpm = gamma / prm[P_DT] * (btpd - swthd) / sws - gamma * swthddp / sws
+        if sws > 0.0:  # S = 0 only where J is singular; there S u = 0 for any u
+            u_gpm = gamma / prm[P_DT] * (btpd - swthd) / sws - gamma * swthddp / sws
         u = u_gpm
         if law_id != GPM:
             if law_id == MM1 or law_id == RW_DE:

@@ -39,11 +39,38 @@ def load_random_config(source: Mapping | RandomManeuverConfig | None = None) -> 
     return from_dict(RandomManeuverConfig, data, "random_maneuver")
 
 
+def path_radii(x0: np.ndarray, d_m: np.ndarray, n: int = 50) -> np.ndarray:
+    """Distances from the robot base of n points along the straight relative path x0 → x0 + d_m
+    (the path of eq. 126 is this segment, traversed monotonically)."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    return np.linalg.norm(np.asarray(x0, float)[None, :] + s * np.asarray(d_m, float)[None, :],
+                          axis=1)
+
+
 def path_reachable(x0: np.ndarray, d_m: np.ndarray, band=REACH_BAND, n: int = 50) -> bool:
     """True if the straight relative path x0 → x0 + d_m stays inside the workspace band."""
-    s = np.linspace(0.0, 1.0, n)[:, None]
-    r = np.linalg.norm(x0[None, :] + s * d_m[None, :], axis=1)
+    r = path_radii(x0, d_m, n)
     return bool(np.all((r >= band[0]) & (r <= band[1])))
+
+
+def robot_reach(robot_lengths) -> tuple[float, float]:
+    """Inner and outer radius of the planar 3R robot's workspace, max(0, 2 a_max − Σa) and Σa.
+    Both circles are singular (J loses rank there), so a path must stay strictly between."""
+    a = np.asarray(robot_lengths, float)
+    return float(max(0.0, 2.0 * a.max() - a.sum())), float(a.sum())
+
+
+def check_reach(m: ManeuverConfig, x0: np.ndarray, robot_lengths) -> None:
+    """Raise :class:`ConfigError` if the maneuver's path from x0 leaves the robot's reach
+    (:func:`robot_reach`), giving the distances; the same sampled path as the random
+    generator's :func:`path_reachable`."""
+    r_in, r_out = robot_reach(robot_lengths)
+    r = path_radii(x0, m.d_m)
+    if r.max() >= r_out or r.min() <= r_in:
+        raise ConfigError(
+            f"maneuver {m.name!r}: d_m = {list(m.d_m)} takes the end-effector out of reach: the "
+            f"path from {r[0]:.2f} m to {r[-1]:.2f} m from the robot base spans "
+            f"[{r.min():.2f}, {r.max():.2f}] m, the robot reaches only ({r_in:.2f}, {r_out:.2f}) m")
 
 
 def random_maneuver(rng: np.random.Generator, x0: np.ndarray,

@@ -22,6 +22,8 @@ index name                 meaning                                      unit
 
 from __future__ import annotations
 
+import numpy as np
+
 SPEED_RATIO = slice(0, 3)
 THETAD = slice(3, 6)
 P = slice(6, 8)
@@ -48,3 +50,14 @@ OBS_NAMES: tuple[str, ...] = (
     "gamma_prev",
 )
 assert len(OBS_NAMES) == OBS_DIM
+
+#: every entry is clipped to ±OBS_CLIP (non-finite values become 0) by the compiled kernel
+OBS_CLIP = 1e6
+
+
+def bounds() -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation Box: ±OBS_CLIP, γ_prev in [0, 1] (float32)."""
+    low = np.full(OBS_DIM, -OBS_CLIP, np.float32)
+    high = np.full(OBS_DIM, OBS_CLIP, np.float32)
+    low[GAMMA_PREV], high[GAMMA_PREV] = 0.0, 1.0
+    return low, high

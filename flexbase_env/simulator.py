@@ -41,7 +41,7 @@ _OBS_B = O.B_NORM
 _OBS_SIG = O.SIGMA_MIN_J
 _OBS_TH = O.THETA.start
 _OBS_GAM = O.GAMMA_PREV
-_OBS_CLIP = 1e6
+_OBS_CLIP = O.OBS_CLIP
 
 
 @njit(cache=True, nogil=True)
@@ -157,7 +157,7 @@ def _status(x, diag, hard_limit, sigma_tol):
     for i in range(3):
         if abs(x[N + 2 + i]) > hard_limit:
             return SPEED_LIMIT
-    if diag[D_SIGMA] < sigma_tol:
+    if diag[D_SIGMA] <= sigma_tol:  # "<=": with sigma_tol = 0 an exactly singular J ends too
         return SINGULAR
     return OK
 

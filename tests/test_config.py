@@ -98,7 +98,7 @@ def test_missing_file():
 # ---------------------------------------------------------------------------- wrong types
 @pytest.mark.parametrize("value", ["0.01", True, None, [0.01]])
 def test_wrong_type_for_number(value):
-    expect(lambda: load_env_config(dt=value), "env.dt", "(0.0, 1.0]")
+    expect(lambda: load_env_config(dt=value), "env.dt", "[0.0001, 0.05]")
 
 
 def test_bool_for_number_in_model():
@@ -138,7 +138,8 @@ def test_wrong_number_of_links():
 
 
 def test_maneuver_list_length():
-    expect(lambda: resolve_maneuver({"d_m": [0.1, 0.2, 0.3]}), "maneuver.d_m", "list of 2 values")
+    expect(lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.2, 0.3], "T_m": 3.0}),
+           "maneuver.d_m", "list of 2 values")
 
 
 # ---------------------------------------------------------------------------- non-physical
@@ -164,7 +165,7 @@ def test_inertia_and_com_fraction():
 
 @pytest.mark.parametrize("value", [0.0, -1.0, -1e-9, 2.0, float("nan")])
 def test_dt_not_in_range(value):
-    expect(lambda: load_env_config(dt=value), "env.dt", "(0.0, 1.0]")
+    expect(lambda: load_env_config(dt=value), "env.dt", "[0.0001, 0.05]")
 
 
 @pytest.mark.parametrize("idx", [0, 1])
@@ -223,14 +224,15 @@ def test_negative_reward_weight(key):
 
 def test_negative_payload():
     expect(lambda: resolve_maneuver({"payload_mass": -1.0, "d_m": [0.1, 0.0], "T_m": 3.0}),
-           "maneuver.payload_mass", "[0.0, inf)")
+           "maneuver.payload_mass", "[0.0, 30000.0]")
     expect(lambda: FlexBaseModel(payload_mass=-5.0), "payload_mass", "[0, inf)")
     expect(lambda: FlexBaseModel(payload_mass=float("nan")), "payload_mass", "[0, inf)")
 
 
 @pytest.mark.parametrize("value", [0.0, -3.0, 1e4])
 def test_maneuver_duration(value):
-    expect(lambda: resolve_maneuver({"T_m": value}), "maneuver.T_m", "(0.0, 600.0]")
+    expect(lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.0], "T_m": value}),
+           "maneuver.T_m", "[0.1, 600.0]")
 
 
 def test_unknown_named_maneuver():
@@ -242,7 +244,7 @@ def test_random_ranges_low_above_high():
     expect(lambda: load_random_config({"T_m": [4.0, 3.0]}), "random_maneuver.T_m",
            "low <= high")
     expect(lambda: load_random_config({"payload_mass": [-1.0, 10.0]}),
-           "random_maneuver.payload_mass[0]", "[0.0, inf)")
+           "random_maneuver.payload_mass[0]", "[0.0, 30000.0]")
 
 
 def test_config_error_is_value_error():
@@ -251,7 +253,7 @@ def test_config_error_is_value_error():
 
 # ---------------------------------------------------------------------------- through the env
 def test_gym_make_negative_dt():
-    msg = expect(lambda: gym.make("FlexBase-v0", dt=-1), "env.dt", "(0.0, 1.0]")
+    msg = expect(lambda: gym.make("FlexBase-v0", dt=-1), "env.dt", "[0.0001, 0.05]")
     assert "-1" in msg
 
 
@@ -263,8 +265,9 @@ def test_gym_make_bad_law_weighting_maneuver():
     expect(lambda: gym.make("FlexBase-v0", law="nope"), "env.law", "must be one of")
     expect(lambda: gym.make("FlexBase-v0", weighting="W0"), "env.weighting", "must be one of")
     expect(lambda: gym.make("FlexBase-v0", maneuver="X"), "maneuver", "'T'")
-    expect(lambda: gym.make("FlexBase-v0", maneuver={"payload_mass": -2.0}),
-           "maneuver.payload_mass", "[0.0, inf)")
+    expect(lambda: gym.make("FlexBase-v0", maneuver={"payload_mass": -2.0, "d_m": [0.1, 0.0],
+                                                      "T_m": 3.0}),
+           "maneuver.payload_mass", "[0.0, 30000.0]")
     expect(lambda: gym.make("FlexBase-v0", model={**table2(), "damping_ratio": 1.0}),
            "model.damping_ratio", "[0.0, 1.0)")
     expect(lambda: gym.make("FlexBase-v0", config={"reward": {"energy_weight": "x"}}),
@@ -273,7 +276,8 @@ def test_gym_make_bad_law_weighting_maneuver():
 
 def test_reset_option_bad_maneuver():
     env = FlexBaseEnv()
-    expect(lambda: env.reset(options={"maneuver": {"T_m": -1.0}}), "maneuver.T_m", "(0.0, 600.0]")
+    expect(lambda: env.reset(options={"maneuver": {"payload_mass": 0.0, "d_m": [0.1, 0.0],
+                                                   "T_m": -1.0}}), "maneuver.T_m", "[0.1, 600.0]")
 
 
 def test_env_overrides_reach_the_config():

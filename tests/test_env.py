@@ -25,10 +25,9 @@ RESET_INFO_KEYS = {"t", "maneuver", "baseline_mean_energy", "base_energy", "q", 
 TERMINATION_REASONS = {"", "joint_speed_limit", "singular_jacobian", "non_finite"}
 CUSTOM = {"name": "custom", "payload_mass": 200.0, "d_m": [-0.5, 0.1], "T_m": 2.0}
 
-#: checker warnings accepted by design: the observation Box is unbounded (documented, entries
-#: clipped to ±1e6) and the action Box is [0, 1] (the weight γ, required by the issue)
+#: checker warnings accepted by design: the action Box is [0, 1] (the weight γ, required by the
+#: issue). The observation Box declares the ±1e6 clip (issue 8 §3), so no bound warning.
 ACCEPTED_WARNINGS = (
-    re.compile(r"observation space (minimum|maximum) value is (-)?infinity"),
     re.compile(r"symmetric and normalized Box action space"),
 )
 
@@ -345,11 +344,11 @@ def test_render_mode_validation():
 
 
 def test_non_finite_termination_info_finite():
-    """An unreachable, fast maneuver with the hard speed limit raised diverges: the step ends
-    with ``non_finite`` and the state is restored to the last finite one. Observation, reward
-    AND the numeric info entries must then describe that finite state (no NaN/inf anywhere)."""
-    env = FlexBaseEnv(maneuver={"payload_mass": 1500.0, "d_m": [0.67, 0.89], "T_m": 0.73},
-                      law="baseline", weighting="W2", hard_speed_limit_deg_s=1e5)
+    """RPA-DE at γ = 0 on T (pure base control, unstable) with the hard speed limit raised
+    diverges: the step ends with ``non_finite`` and the state is restored to the last finite one.
+    Observation, reward AND the numeric info entries must then describe that finite state (no
+    NaN/inf anywhere). (An unreachable maneuver, used before, is now rejected at construction.)"""
+    env = FlexBaseEnv(maneuver="T", law="rpa_de", weighting="W2", hard_speed_limit_deg_s=1e5)
     obs, rew, infos, info0, term, trunc = run(env, [0.0])
     last = infos[-1]
     assert term and last["termination_reason"] == "non_finite"
