@@ -456,9 +456,9 @@ class EnvConfig:
                              doc="W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)")
     dt: float = setting(0.01, 1e-4, 0.05,
                         doc="s, env step: the supervisor's decision period (gamma held over it); "
-                            "<= 0.05: the held theta_dd resolves the fastest base mode (23.3 "
-                            "rad/s unloaded, period 0.27 s); >= 1e-4 (episodes are capped at "
-                            "1e6 steps too)")
+                            "in [1e-4, 0.05]: at most 0.05 so that a decision resolves the fastest "
+                            "base mode (23.3 rad/s unloaded, period 0.27 s); episodes are capped "
+                            "at 1e6 steps")
     control_dt: typing.Optional[float] = setting(
         None, 0.0, 1.0, lo_open=True,
         doc="s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; "

@@ -391,7 +391,7 @@ def test_numpy_scalars_accepted():
     assert env.unwrapped.config.substeps == 4
     expect(lambda: load_env_config(substeps=np.float64(4.0)), "env.substeps", "integer")
     expect(lambda: load_env_config(dt=np.bool_(True)), "env.dt", "number")
-    expect(lambda: load_env_config(dt=np.float64("nan")), "env.dt", "(0.0, 1.0]")
+    expect(lambda: load_env_config(dt=np.float64("nan")), "env.dt", "[0.0001, 0.05]")
 
 
 def test_laws_and_weightings_defined_once():

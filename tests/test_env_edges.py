@@ -65,6 +65,7 @@ def test_maneuver_mapping_requires_fields(missing):
     ("payload_mass", 30000.1, "30000"),
     ("T_m", 1e-4, "[0.1, 600.0]"),
     ("T_m", 0.05, "[0.1, 600.0]"),
+    ("payload_inertia", 1e7, "5000000.0"),
 ])
 def test_maneuver_fields_bounded(key, value, allowed):
     with pytest.raises(ConfigError, match=rf"maneuver\.{key}") as e:

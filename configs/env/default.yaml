@@ -3,7 +3,10 @@
 # Any key can be given to gym.make / FlexBaseEnv as a keyword.
 law: rw_de                      # baseline | gpm | mm1 | rpa_de | rw_de   (Table III)
 weighting: W1                   # W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)
-dt: 0.01                        # s, env step: the supervisor's decision period (gamma held over it)
+# s, env step: the supervisor's decision period (gamma held over it); in [1e-4, 0.05]: at most 0.05
+# so that a decision resolves the fastest base mode (23.3 rad/s unloaded, period 0.27 s); episodes
+# are capped at 1e6 steps
+dt: 0.01
 # s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; theta_dd held over
 # it); dt = n*control_dt; null = dt
 control_dt: null
