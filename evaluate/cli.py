@@ -3,6 +3,8 @@ fixed-weight study). ``python -m evaluate`` is the same program.
 
     flexbase evaluate                                  # configs/evaluate/default.yaml
     flexbase evaluate --maneuvers T Y random:20 --supervisors fixed_1e-2 fuzzy_case1 ppo
+    flexbase evaluate --supervisors ppo runs/my_ppo fuzzy_case2     # a trained run directory
+    flexbase evaluate --supervisors ppo fixed_0.1 fuzzy_case1 --goal ppo   # + the goal check
     flexbase study                                     # results/study/
 
 Without a command, ``evaluate`` is run (``flexbase`` alone = ``flexbase evaluate``).
@@ -44,8 +46,12 @@ def build_parser() -> argparse.ArgumentParser:
                                     "the plots and the resolved config.")
     ev.add_argument("--config", help="evaluate YAML (default configs/evaluate/default.yaml; "
                                      "its keys override the default's)")
-    ev.add_argument("--supervisors", nargs="+", metavar="NAME",
-                    help="names of configs/supervisors/*.yaml or fixed_<gamma>")
+    ev.add_argument("--supervisors", nargs="+", metavar="SPEC",
+                    help="names of configs/supervisors/*.yaml, fixed_<gamma>, supervisor YAML "
+                         "files or trained run directories")
+    ev.add_argument("--goal", metavar="NAME",
+                    help="also report the goal check of this supervisor against every other "
+                         "one (evaluate.goal), written to goal.md")
     ev.add_argument("--seed", type=int, help="seed of random:N (default 2026)")
     ev.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     _add_common(ev)
@@ -58,8 +64,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from flexbase_env.maneuver import resolve_maneuvers
+
+    from supervisors.registry import supervisor_name
+
     from .config import load_evaluate_config
-    from .grid import BASELINE, build_grid, resolve_maneuvers, run_grid
+    from .grid import build_grid
+    from .pool import run_grid
     from .report import write_report
 
     cfg = load_evaluate_config(args.config, supervisors=args.supervisors, maneuvers=args.maneuvers,
@@ -73,16 +84,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     grid = run_grid(specs, out, jobs=cfg.jobs, progress=cfg.progress, rerun=args.rerun)
     resolved = {
-        "supervisors": {s["supervisor"]: {"config": s["supervisor_config"], "files": s["supervisor_files"]}
-                        for s in specs if s["supervisor"] != BASELINE},
+        "supervisors": {s.supervisor: {"config": s.supervisor_config, "files": s.supervisor_files}
+                        for s in specs if not s.is_baseline},
         "skipped_supervisors": skipped,
         "maneuvers": [to_dict(m) for m in resolve_maneuvers(cfg.maneuvers, cfg.random_seed)],
         "maneuver_specs": list(cfg.maneuvers),
         "laws": list(cfg.laws),
         "weightings": list(cfg.weightings),
         "env_overrides": dict(cfg.env),
-        "env_config": ({k: v for k, v in specs[0]["env_config"].items() if k not in ("law", "weighting")}
-                       if specs else None),
+        "env_config": ({k: v for k, v in to_dict(specs[0].env_config).items()
+                        if k not in ("law", "weighting")} if specs else None),
         "random_seed": cfg.random_seed,
         "jobs": cfg.jobs if cfg.jobs is not None else os.cpu_count(),
         "out": str(out),
@@ -101,6 +112,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if p["plots"]:
         print(f"plots: {len(p['plots'])} PNG in {out / 'plots'} (e.g. {p['plots'][0].name})")
     print(f"resolved config: {p['config']}")
+    if args.goal:
+        from .goal import goal_check
+
+        goal = goal_check(grid.ok, supervisor_name(args.goal))
+        (out / "goal.md").write_text(goal["markdown"] + "\n")
+        print(f"\n{goal['markdown']}\n\ngoal check: {out / 'goal.md'}")
     for name, why in skipped.items():
         _warn(f"supervisor {name!r} was skipped: {why}")
     if grid.failures:

@@ -23,7 +23,7 @@ import yaml
 
 from flexbase_env.metrics import NORMALISED, EpisodeMetrics, normalise
 
-from .grid import BASELINE
+from .supervisor_spec import BASELINE
 
 #: raw metrics kept in the CSV
 RAW = ("e", "CE", "CE_episode", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral", "Ef_mean")

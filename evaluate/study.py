@@ -13,7 +13,11 @@ import tempfile
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from .grid import BASELINE, GridResult, build_grid, run_grid
+from flexbase_env.config import REDUNDANCY_LAWS, WEIGHTINGS
+
+from .grid import build_grid
+from .pool import GridResult, run_grid
+from .supervisor_spec import BASELINE
 from .report import CSV_COLUMNS, fmt, markdown_table, metric_rows, write_csv
 
 #: the thesis' set of fixed weights (§6) and the supervisor config names that hold them
@@ -21,8 +25,8 @@ THESIS_GAMMAS: tuple[float, ...] = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75
 _NAMES = {1e-5: "fixed_1e-5", 1e-3: "fixed_1e-3", 1e-2: "fixed_1e-2", 5e-2: "fixed_5e-2",
           0.1: "fixed_0.1", 0.25: "fixed_0.25", 0.5: "fixed_0.5", 0.75: "fixed_0.75",
           0.9: "fixed_0.9", 1.0: "fixed_1.0"}
-STUDY_LAWS: tuple[str, ...] = ("gpm", "mm1", "rpa_de", "rw_de")
-STUDY_WEIGHTINGS: tuple[str, ...] = ("W1", "W2", "W3")
+STUDY_LAWS: tuple[str, ...] = REDUNDANCY_LAWS
+STUDY_WEIGHTINGS: tuple[str, ...] = WEIGHTINGS
 #: the figures of the pivot tables in study.md (the first is printed)
 PIVOT_METRICS = ("Ef_integral_norm", "peak_speed_norm", "e_norm")
 
@@ -101,7 +105,7 @@ def study(out_dir: str | Path | None = None, jobs: int | None = None,
     ``<out_dir>/runs/`` and reused by the next call (``rerun=True`` recomputes), and
     ``study.csv`` / ``study.md`` are written there (``write=False`` skips them).
     ``jobs``: worker processes (default ``os.cpu_count()``, 1 = in-process). Also returns the
-    :class:`evaluate.grid.GridResult` (runs executed/reused, wall time).
+    :class:`evaluate.pool.GridResult` (runs executed/reused, wall time).
     """
     for g in gammas:
         if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g <= 1.0):

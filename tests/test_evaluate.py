@@ -5,12 +5,17 @@ baseline; the evaluate YAML is validated."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 
 import pytest
 import yaml
 
 from evaluate import grid as G
+from evaluate import pool as P
+from evaluate import run as R
+from evaluate import spec as S
+from evaluate import store
 from evaluate.cli import main
 from evaluate.config import load_evaluate_config, validate
 from evaluate.report import write_report
@@ -32,21 +37,21 @@ def tiny_specs():
 def spy(monkeypatch):
     """Count the runs actually simulated (in-process grid)."""
     calls = []
-    real = G.execute
+    real = R.execute
 
-    def counting(resolved, runs_dir):
-        calls.append(resolved["key"])
-        return real(resolved, runs_dir)
+    def counting(spec, runs_dir):
+        calls.append(spec.key)
+        return real(spec, runs_dir)
 
-    monkeypatch.setattr(G, "execute", counting)
+    monkeypatch.setattr(R, "execute", counting)
     return calls
 
 
 def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
     specs = tiny_specs()
-    assert [s["supervisor"] for s in specs] == ["baseline", *SUPS]
-    assert specs[0]["law"] == "baseline"
-    g = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert [s.supervisor for s in specs] == ["baseline", *SUPS]
+    assert specs[0].law == "baseline" and specs[0].is_baseline
+    g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
     assert (g.executed, g.reused, g.failures) == (3, 0, {})
     assert len(spy) == 3
     assert len(list((tmp_path / "runs").glob("*.json"))) == 3
@@ -74,19 +79,19 @@ def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
 
     # rerun: nothing simulated, same numbers
     spy.clear()
-    g2 = G.run_grid(tiny_specs(), tmp_path, jobs=1, progress=False)
+    g2 = P.run_grid(tiny_specs(), tmp_path, jobs=1, progress=False)
     assert (g2.executed, g2.reused) == (0, 3) and spy == []
     assert [r["metrics"] for r in g2.ok] == [r["metrics"] for r in g.ok]
     # an "interrupted" grid: one result missing → only that run is redone
-    (tmp_path / "runs" / f"{specs[2]['key']}.json").unlink()
-    g3 = G.run_grid(specs, tmp_path, jobs=1, progress=False)
-    assert (g3.executed, g3.reused) == (1, 2) and spy == [specs[2]["key"]]
+    (tmp_path / "runs" / f"{specs[2].key}.json").unlink()
+    g3 = P.run_grid(specs, tmp_path, jobs=1, progress=False)
+    assert (g3.executed, g3.reused) == (1, 2) and spy == [specs[2].key]
 
 
 def test_parallel_grid_matches_in_process(tmp_path):
     specs = tiny_specs()
-    a = G.run_grid(specs, tmp_path / "a", jobs=1, progress=False)
-    b = G.run_grid(specs, tmp_path / "b", jobs=2, progress=False)
+    a = P.run_grid(specs, tmp_path / "a", jobs=1, progress=False)
+    b = P.run_grid(specs, tmp_path / "b", jobs=2, progress=False)
     assert b.executed == 3 and not b.failures
     assert [r["metrics"] for r in a.ok] == [r["metrics"] for r in b.ok]
 
@@ -112,60 +117,67 @@ class _HalfWriter:
 
 def test_result_written_atomically(tmp_path, monkeypatch):
     specs = tiny_specs()[:2]
-    real_fdopen = G.os.fdopen
-    monkeypatch.setattr(G.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k)))
-    g = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    real_fdopen = store.os.fdopen
+    monkeypatch.setattr(store.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k)))
+    g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
     assert g.executed == 0 and len(g.failures) == 2
     assert "disk full" in next(iter(g.failures.values()))
     assert list((tmp_path / "runs").iterdir()) == []  # no result file, no partial temp file
     monkeypatch.undo()
-    g2 = G.run_grid(specs, tmp_path, jobs=1, progress=False)
+    g2 = P.run_grid(specs, tmp_path, jobs=1, progress=False)
     assert g2.executed == 2 and not g2.failures
-    assert all(G.load_result(G.result_path(tmp_path / "runs", s)) for s in specs)
+    assert all(store.load_result(store.result_path(tmp_path / "runs", s.key)) for s in specs)
 
 
 def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
     p = tmp_path / "r.json"
-    G.write_json_atomic(p, {"a": 1})
+    store.write_json_atomic(p, {"a": 1})
 
     def boom(*a, **k):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(G.json, "dumps", boom)
+    monkeypatch.setattr(store.json, "dumps", boom)
     with pytest.raises(RuntimeError):
-        G.write_json_atomic(p, {"a": 2})
+        store.write_json_atomic(p, {"a": 2})
     assert json.loads(p.read_text()) == {"a": 1}
     assert [x.name for x in tmp_path.iterdir()] == ["r.json"]
 
 
 def test_spec_key_stable_and_sensitive():
     t = {"name": "T", "payload_mass": 1133.98, "d_m": [-0.78, 0.15], "T_m": 3.0}
-    k = lambda man="T", env=ENV, sup="fixed_0.5", law="rw_de": G.resolve_spec(  # noqa: E731
-        G.RunSpec(sup, man, law, "W1", env))
+    k = lambda man="T", env=ENV, sup="fixed_0.5", law="rw_de": S.resolve_spec(  # noqa: E731
+        sup, man, law, "W1", env)
     a, b = k(), k()
-    assert a["key"] == b["key"] and len(a["key"]) == 20
-    assert k(man=t)["key"] == a["key"]                     # T given as data = named T
-    assert k(man=dict(t, T_m=3.1))["key"] != a["key"]      # maneuver numbers enter the key
-    assert k(env={"duration_factor": 1.0, "dt": 0.01})["key"] != a["key"]  # so do overrides
-    assert k(sup="fixed_0.25")["key"] != a["key"]
+    assert isinstance(a, S.RunSpec) and a == b
+    assert a.key == b.key and len(a.key) == 20
+    assert k(man=t).key == a.key                     # T given as data = named T
+    assert k(man=dict(t, T_m=3.1)).key != a.key      # maneuver numbers enter the key
+    assert k(env={"duration_factor": 1.0, "dt": 0.01}).key != a.key  # so do overrides
+    assert k(sup="fixed_0.25").key != a.key
     # same group (→ same baseline) for every supervisor and law of a maneuver
-    assert k(sup="fuzzy_case1")["group"] == k(law="gpm")["group"] == a["group"]
-    assert k(env={"dt": 0.02})["group"] != a["group"]
+    assert k(sup="fuzzy_case1").group == k(law="gpm").group == a.group
+    assert k(env={"dt": 0.02}).group != a.group
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.law = "gpm"
+    d = a.as_dict()
+    assert d["key"] == a.key and d["maneuver"]["T_m"] == 3.0 and json.loads(json.dumps(d)) == d
     with pytest.raises(ConfigError, match="grid axes"):
         k(env={"law": "gpm"})
 
 
 def test_random_maneuvers_seeded_and_prefix_stable():
-    m3 = G.resolve_maneuvers(["random:3"], seed=2026)
+    from flexbase_env.maneuver import resolve_maneuvers
+
+    m3 = resolve_maneuvers(["random:3"], seed=2026)
     assert [m.name for m in m3] == ["random_01", "random_02", "random_03"]
-    assert G.resolve_maneuvers(["random:2"], seed=2026) == m3[:2]
-    assert G.resolve_maneuvers(["random:3"], seed=2026) == m3
-    assert G.resolve_maneuvers(["random:3"], seed=7) != m3
+    assert resolve_maneuvers(["random:2"], seed=2026) == m3[:2]
+    assert resolve_maneuvers(["random:3"], seed=2026) == m3
+    assert resolve_maneuvers(["random:3"], seed=7) != m3
     assert len({m.d_m for m in m3}) == 3
     with pytest.raises(ConfigError):
-        G.resolve_maneuvers(["random:x"])
+        resolve_maneuvers(["random:x"])
     with pytest.raises(ConfigError):
-        G.resolve_maneuvers(["Z"])
+        resolve_maneuvers(["Z"])
 
 
 def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
@@ -179,7 +191,7 @@ def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
     specs, skipped = G.build_grid(["fixed_0.5", "ppo_missing"], ["T"], env=ENV, warn=msgs.append)
     assert list(skipped) == ["ppo_missing"]
     assert len(msgs) == 1 and "ppo_missing" in msgs[0] and "not found" in msgs[0]
-    assert [s["supervisor"] for s in specs] == ["baseline", "fixed_0.5"]
+    assert [s.supervisor for s in specs] == ["baseline", "fixed_0.5"]
 
 
 def test_study_reduced_set_normalised_by_baseline(tmp_path):
@@ -240,8 +252,46 @@ def test_cli_evaluate_end_to_end(tmp_path, capsys):
     assert conf["maneuvers"][0]["T_m"] == 3.0 and conf["env_overrides"] == ENV
     assert main(["evaluate", "--config", str(cfg)]) == 0
     assert "0 simulated, 2 reused" in capsys.readouterr().out
+    assert main(["evaluate", "--config", str(cfg), "--goal", "fixed_0.5"]) == 0
+    assert "Goal check of 'fixed_0.5'" in capsys.readouterr().out and (out / "goal.md").is_file()
     bad = tmp_path / "bad.yaml"
     bad.write_text("supervisorz: [fixed_0.5]\n")
     assert main(["evaluate", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "supervisorz" in err and "allowed keys" in err
+
+
+def test_goal_check_over_harness_rows(tmp_path):
+    """The goal check reads the harness rows: per maneuver the candidate against the best
+    qualified competitor of each type, recomputed here from the metric rows."""
+    from evaluate.goal import goal_check
+    from evaluate.report import metric_rows
+
+    sups = ["fixed_0.5", "fixed_1e-5", "fixed_1.0", "fuzzy_case1"]
+    specs, _ = G.build_grid(sups, ["T", "random:2"], env=ENV)
+    g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
+    rows = [r for r in metric_rows(g.ok) if r["law"] != "baseline"]
+    rep = goal_check(g.ok, "fixed_0.5")
+    (grp,) = rep["groups"]
+    assert [o["maneuver"] for o in grp["rows"]] == ["T", "random_01", "random_02"]
+    for o in grp["rows"]:
+        mine = [r for r in rows if r["maneuver"] == o["maneuver"]]
+        q = {r["supervisor"]: r["Ef_integral"] for r in mine
+             if not r["unstable"] and r["peak_speed"] < 135.0 and r["supervisor"] != "fixed_0.5"}
+        fixed_q = {k: v for k, v in q.items() if k.startswith("fixed")}
+        assert o["best"]["fixed"][1] == (min(fixed_q, key=fixed_q.get) if fixed_q else None)
+        assert o["best"]["fuzzy"][1] == ("fuzzy_case1" if "fuzzy_case1" in q else None)
+        cand = next(r for r in mine if r["supervisor"] == "fixed_0.5")
+        assert o["win"] == (not cand["unstable"] and cand["peak_speed"] < 135.0
+                            and cand["Ef_integral"] < min(q.values(), default=float("inf")))
+    # γ = 1e-5 goes unstable on T (README), so it never qualifies there
+    t = grp["rows"][0]
+    assert next(r for r in rows if r["maneuver"] == "T" and r["supervisor"] == "fixed_1e-5")["unstable"]
+    assert t["best"]["fixed"][1] != "fixed_1e-5"
+    rnd = grp["random"]
+    assert rnd["n"] == 2 and rnd["wins"] == sum(o["win"] for o in grp["rows"][1:])
+    assert "fixed_1e-5" not in rnd["sums"] or all(
+        not r["unstable"] for r in rows if r["supervisor"] == "fixed_1e-5" and r["maneuver"] != "T")
+    assert "Goal check of 'fixed_0.5'" in rep["markdown"] and "Random set (2 maneuvers)" in rep["markdown"]
+    with pytest.raises(ValueError, match="not among the results"):
+        goal_check(g.ok, "ppo")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -10,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from flexbase_env.config import ConfigError
 from flexbase_env.observation import OBS_DIM, PD, THETAD
 from supervisors import (
     FixedGamma, FuzzySupervisor, Supervisor, action_to_gamma, available_supervisors,
@@ -339,3 +342,99 @@ def test_ppo_errors(tmp_path, tiny_ppo):
         make_supervisor({"type": "ppo", "path": str(tmp_path / "nothing_here")})
     with pytest.raises(ValueError, match=r"shape \(19,\)"):
         PPOSupervisor(d / "model.zip").predict(np.zeros(5))
+
+
+# ---------------------------------------------------------------- PolicyDir and the run key
+_OPENED: list[str] | None = None
+
+
+def _audit(event, args):
+    if event == "open" and _OPENED is not None and isinstance(args[0], (str, bytes, Path)):
+        _OPENED.append(os.fsdecode(args[0]))
+
+
+sys.addaudithook(_audit)
+
+
+def _files_opened_by(fn, under: Path) -> set[str]:
+    """The files under ``under`` that ``fn()`` opens (any open: Python, zipfile, pickle)."""
+    global _OPENED
+    from flexbase_env.config import _read_yaml
+
+    _read_yaml.cache_clear()  # a cached YAML would not be opened again
+    _OPENED = []
+    try:
+        fn()
+        opened = _OPENED
+    finally:
+        _OPENED = None
+    root = str(under.resolve())
+    return {str(Path(p).resolve()) for p in opened if str(Path(p).resolve()).startswith(root)}
+
+
+def _full_run(run: Path, d: Path) -> Path:
+    run.mkdir()
+    for name in ("model.zip", "best_model.zip"):
+        (run / name).write_bytes((d / "model.zip").read_bytes())
+    for name in ("vecnormalize.pkl", "best_vecnormalize.pkl"):
+        (run / name).write_bytes((d / "vecnormalize.pkl").read_bytes())
+    (run / "config.yaml").write_text(yaml.safe_dump({"env": {"gamma_min": 1e-3}}))
+    (run / "checkpoints").mkdir()
+    (run / "checkpoints" / "ppo_64_steps.zip").write_bytes(b"not loaded")
+    return run
+
+
+@pytest.mark.parametrize("prefer_best", [False, True])
+def test_run_key_covers_exactly_the_files_loaded(tmp_path, tiny_ppo, prefer_best):
+    from evaluate.spec import resolve_spec
+    from evaluate.supervisor_spec import resolve_supervisor
+
+    run = _full_run(tmp_path / "my_ppo", tiny_ppo[0])
+    spec = tmp_path / "sup.yaml"
+    spec.write_text(yaml.safe_dump({"type": "ppo", "path": str(run), "prefer_best": prefer_best}))
+    loaded = _files_opened_by(lambda: make_supervisor(str(spec)), run)
+    assert len(loaded) == 3  # model, its statistics, config.yaml
+    keyed = {str(Path(p).resolve()) for p in resolve_supervisor(str(spec)).files}
+    assert keyed == loaded
+    # a changed statistics file that is loaded changes the key; one that is not does not
+    stats = run / ("best_vecnormalize.pkl" if prefer_best else "vecnormalize.pkl")
+    other = run / ("vecnormalize.pkl" if prefer_best else "best_vecnormalize.pkl")
+    k0 = resolve_spec(str(spec), "T").key
+    other.write_bytes(other.read_bytes() + b"x")
+    assert resolve_spec(str(spec), "T").key == k0
+    stats.write_bytes(stats.read_bytes() + b"x")
+    assert resolve_spec(str(spec), "T").key != k0
+
+
+def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
+    from evaluate.grid import build_grid
+    from evaluate.pool import run_grid
+
+    run = _full_run(tmp_path / "my_ppo", tiny_ppo[0])
+    fixed = tmp_path / "my_fixed.yaml"
+    fixed.write_text("type: fixed\ngamma: 5e-1\n")  # YAML 1.2 float
+    env = {"duration_factor": 1.0, "dt": 0.02}
+    specs, skipped = build_grid([str(run), str(fixed), "fixed_0.5"], ["T"], env=env)
+    assert skipped == {}
+    assert [s.supervisor for s in specs] == ["baseline", "my_ppo", "my_fixed", "fixed_0.5"]
+    assert specs[1].supervisor_config["path"] == str(run.resolve())
+    assert specs[2].supervisor_config == specs[3].supervisor_config == {"type": "fixed", "gamma": 0.5}
+    g = run_grid(specs, tmp_path / "out", jobs=1, progress=False)
+    assert not g.failures
+    ppo, a, b = (r["metrics"] for r in g.ok[1:])
+    assert a == b  # the YAML file and the name are the same supervisor
+    assert a["n_steps"] == 150
+    # the run directory's row is the episode of PPOSupervisor.from_dir(run), run directly
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout
+    from supervisors import PPOSupervisor
+
+    direct = episode_metrics(rollout(gym.make("FlexBase-v0", maneuver="T", **env),
+                                     PPOSupervisor.from_dir(run)))
+    assert ppo["n_steps"] == direct.n_steps
+    assert ppo["Ef_integral"] == pytest.approx(direct.Ef_integral, rel=1e-12)
+    with pytest.raises(ConfigError, match="both named 'my_ppo'"):
+        other = tmp_path / "elsewhere" / "my_ppo"
+        other.parent.mkdir()
+        _full_run(other, tiny_ppo[0])
+        build_grid([str(run), str(other)], ["T"], env=env)

@@ -4,6 +4,8 @@
 * :mod:`train.config` – the validated training YAML (``configs/train/*.yaml``);
 * :mod:`train.ppo` – :func:`train` (vectorised envs, VecNormalize, EvalCallback on a fixed
   validation set, checkpoints, TensorBoard, resume);
-* :mod:`train.cli` – the ``flexbase-train`` / ``python -m train`` entry point;
-* :mod:`train.compare` – the goal check of the shipped policy against fixed γ and fuzzy.
+* :mod:`train.cli` – the ``flexbase-train`` / ``python -m train`` entry point.
+
+The goal check of a trained policy is a report of the evaluation harness:
+``flexbase evaluate --supervisors <run dir> ... --goal <name>`` (:mod:`evaluate.goal`).
 """

@@ -11,7 +11,8 @@ Output directory (``out``)::
     eval/evaluations.npz EvalCallback log
     tb/                  TensorBoard logs
 
-``PPOSupervisor.from_dir(out)`` loads ``model.zip`` + ``vecnormalize.pkl`` + ``gamma_min``.
+The names are those of :class:`supervisors.policy_dir.PolicyDir`, which
+``PPOSupervisor.from_dir(out)`` and the evaluation's run key use too.
 See :mod:`train.config` for the seeds and why the validation set is disjoint from training.
 """
 
@@ -33,6 +34,8 @@ import flexbase_env  # noqa: F401  (registers FlexBase-v0)
 from flexbase_env.config import to_dict
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
+
+from supervisors.policy_dir import PolicyDir
 
 from .config import validate_config
 from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
@@ -132,10 +135,10 @@ def matching_vecnormalize(checkpoint: str | Path) -> Path:
     m = re.fullmatch(r"(.*)_(\d+)_steps\.zip", ckpt.name)
     if m:
         cand = ckpt.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
-    elif ckpt.name == "best_model.zip":
-        cand = ckpt.with_name("best_vecnormalize.pkl")
+    elif ckpt.name == PolicyDir.BEST_MODEL:
+        cand = ckpt.with_name(PolicyDir.BEST_VECNORMALIZE)
     else:
-        cand = ckpt.with_name("vecnormalize.pkl")
+        cand = ckpt.with_name(PolicyDir.VECNORMALIZE)
     return cand
 
 
@@ -184,7 +187,8 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
             "out": str(out), "versions": _versions(),
             "env_config": to_dict(FlexBaseEnv(**env_kwargs(cfg)).config),
             "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-    write_config(out / "config.yaml", cfg, meta)
+    run = PolicyDir(out)
+    write_config(run.config, cfg, meta)
 
     venv = make_train_vec_env(cfg)
     if resume is not None:
@@ -233,9 +237,11 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
             def _on_step(self) -> bool:
                 vn = self.model.get_vec_normalize_env()
                 if vn is not None:
-                    vn.save(str(out / "best_vecnormalize.pkl"))
+                    vn.save(str(run.best_vecnormalize))
                 return True
 
+        # EvalCallback saves <best_model_save_path>/best_model.zip: PolicyDir.BEST_MODEL
+        assert PolicyDir.BEST_MODEL == "best_model.zip"
         val = validation_maneuvers(cfg)
         eval_env = make_eval_vec_env(cfg, val)
         callbacks.append(EvalCallback(
@@ -259,13 +265,13 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         raise
     finally:
         wall = time.time() - t0
-        model.save(str(out / "model.zip"))
+        model.save(str(run.model))
         if use_norm:
-            model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
+            model.get_vec_normalize_env().save(str(run.vecnormalize))
         meta["result"] = {"status": status, "num_timesteps": int(model.num_timesteps),
                           "start_timesteps": start_steps, "wall_time_s": round(wall, 1),
                           "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        write_config(out / "config.yaml", cfg, meta)
+        write_config(run.config, cfg, meta)
         venv.close()
         if eval_env is not None:
             eval_env.close()

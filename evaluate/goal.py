@@ -1,0 +1,124 @@
+"""The goal check of a trained policy as a report over harness rows: the candidate (e.g. the
+PPO policy) against every other supervisor of the grid, per maneuver and over the random set.
+
+Qualified: a run counts only if it is stable and its peak robot joint speed is under the limit
+(default: the env's ``joint_speed_limit_deg_s``, 135 °/s). The figure compared is the
+time-integrated base energy ``Ef_integral`` (lower is better). Competitors are grouped by
+their supervisor ``type`` (fixed γ, fuzzy, others); per maneuver the best qualified one of each
+group is shown. Over the random maneuvers (``random_*``): on how many the candidate wins, and
+the sum of ``Ef_integral`` of each supervisor qualified on every one of them.
+
+    flexbase evaluate --supervisors ppo fixed_1e-5 ... fuzzy_case4 --maneuvers T Y random:20 --goal ppo
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from typing import Any, Mapping, Sequence
+
+from flexbase_env.maneuver import RANDOM_PREFIX
+
+from .report import fmt, markdown_table, metric_rows
+from .supervisor_spec import BASELINE
+
+
+def _qualified(row: Mapping[str, Any], limit: float) -> bool:
+    return (not row["unstable"]) and row["peak_speed"] < limit
+
+
+def goal_check(results: Sequence[Mapping[str, Any]], candidate: str,
+               speed_limit_deg_s: float | None = None) -> dict[str, Any]:
+    """Per (law, weighting): the candidate's rows against the best qualified competitor of each
+    supervisor type, per maneuver, and the random-set summary. Returns ``{"markdown", "groups"}``
+    (``groups``: one dict per law/weighting with its ``rows`` and ``random`` summary)."""
+    rows = metric_rows(results)
+    types = {r["spec"]["supervisor"]: r["spec"]["supervisor_config"].get("type", "other")
+             for r in results}
+    limits = {r["spec"]["group"]: r["spec"]["env_config"]["joint_speed_limit_deg_s"] for r in results}
+    if candidate not in types:
+        raise ValueError(f"goal: supervisor {candidate!r} is not among the results "
+                         f"({sorted(s for s in types if s != BASELINE)})")
+    by: "OrderedDict[tuple, OrderedDict[str, dict]]" = OrderedDict()
+    for r in rows:
+        if r["law"] == BASELINE:
+            continue
+        by.setdefault((r["law"], r["weighting"]), OrderedDict()).setdefault(
+            r["maneuver"], {})[r["supervisor"]] = r
+    kinds = [k for k in ("fixed", "fuzzy") if any(types[s] == k for s in types if s != candidate)]
+    if any(types[s] not in ("fixed", "fuzzy") for s in types if s not in (candidate, BASELINE)):
+        kinds.append("other")
+    groups, text = [], []
+    for (law, w), mans in by.items():
+        out_rows = []
+        for man, sups in mans.items():
+            if candidate not in sups:
+                continue
+            c = sups[candidate]
+            limit = speed_limit_deg_s or limits[c["group"]]
+            best = {}
+            for kind in kinds:
+                cands = [(r["Ef_integral"], s) for s, r in sups.items() if s != candidate
+                         and (types[s] if types[s] in ("fixed", "fuzzy") else "other") == kind
+                         and _qualified(r, limit)]
+                best[kind] = min(cands) if cands else (math.nan, None)
+            other = min((e for e, s in best.values() if s is not None), default=math.nan)
+            ok = _qualified(c, limit)
+            ratio = c["Ef_integral"] / other if ok and math.isfinite(other) else math.nan
+            out_rows.append({"maneuver": man, "candidate": c, "qualified": ok, "best": best,
+                             "best_other": other, "ratio": ratio,
+                             "win": ok and (not math.isfinite(other) or c["Ef_integral"] < other)})
+        rnd = [o for o in out_rows if o["maneuver"].startswith(RANDOM_PREFIX)]
+        summary: dict[str, Any] = {}
+        if rnd:
+            names = [o["maneuver"] for o in rnd]
+            sums = {}
+            for s in types:
+                if s == BASELINE:
+                    continue
+                runs = [mans[n].get(s) for n in names]
+                if all(r is not None for r in runs):
+                    lim = speed_limit_deg_s or limits[runs[0]["group"]]
+                    if all(_qualified(r, lim) for r in runs):
+                        sums[s] = sum(r["Ef_integral"] for r in runs)
+            others = {s: v for s, v in sums.items() if s != candidate}
+            best_sum = min(others.items(), key=lambda kv: kv[1]) if others else (None, math.nan)
+            summary = {"n": len(rnd), "wins": sum(o["win"] for o in rnd),
+                       "candidate_qualified_on_all": candidate in sums,
+                       "sums": dict(sorted(sums.items(), key=lambda kv: kv[1])),
+                       "best_other_sum": best_sum,
+                       "sum_ratio": (sums[candidate] / best_sum[1]
+                                     if candidate in sums and best_sum[0] else math.nan)}
+        groups.append({"law": law, "weighting": w, "rows": out_rows, "random": summary})
+        text.append(_markdown(candidate, law, w, out_rows, kinds, summary))
+    return {"markdown": "\n\n".join(text), "groups": groups}
+
+
+def _cell(best: tuple[float, str | None]) -> str:
+    e, s = best
+    return "none qualified" if s is None else f"{fmt(e)} ({s})"
+
+
+def _markdown(candidate: str, law: str, w: str, rows: list[dict], kinds: list[str],
+              summary: Mapping[str, Any]) -> str:
+    headers = ["maneuver", f"{candidate}: Ef_integral J·s (peak °/s)",
+               *(f"best qualified {k}" for k in kinds), f"{candidate} / best", "result"]
+    body = []
+    for o in rows:
+        c = o["candidate"]
+        body.append([o["maneuver"],
+                     f"{fmt(c['Ef_integral'])} ({c['peak_speed']:.0f}{'' if o['qualified'] else ', not qualified'})",
+                     *(_cell(o["best"][k]) for k in kinds), fmt(o["ratio"], 3),
+                     "win" if o["win"] else "LOSS"])
+    out = [f"Goal check of {candidate!r} ({law}, {w}): lower Ef_integral than every qualified "
+           "competitor (stable, peak joint speed under the limit)", "",
+           markdown_table(headers, body, [False] + [True] * (len(headers) - 2) + [False])]
+    if summary:
+        sums = ", ".join(f"{s} {fmt(v)}" for s, v in summary["sums"].items())
+        name, best = summary["best_other_sum"]
+        out += ["", f"Random set ({summary['n']} maneuvers): {candidate} wins on "
+                f"{summary['wins']} of {summary['n']}; qualified on every one: "
+                f"{'yes' if summary['candidate_qualified_on_all'] else 'no'}; sum of Ef_integral "
+                f"(supervisors qualified on every maneuver): {sums or 'none'}; {candidate} / best "
+                f"other sum ({name}): {fmt(summary['sum_ratio'], 3)}"]
+    return "\n".join(out)

@@ -1,0 +1,116 @@
+"""Run many specs: reuse stored results, simulate the missing ones in worker processes."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from . import run as _run
+from .spec import RunSpec
+from .store import load_result, result_path
+
+
+@dataclass
+class GridResult:
+    """Results in spec order (None where a run failed), what was executed/reused/failed."""
+
+    results: list[dict[str, Any] | None]
+    executed: int = 0
+    reused: int = 0
+    failures: dict[str, str] = field(default_factory=dict)  # key -> error text
+    wall_s: float = 0.0
+
+    @property
+    def ok(self) -> list[dict[str, Any]]:
+        return [r for r in self.results if r is not None]
+
+
+def _init_worker() -> None:
+    # 2 shared cores: keep BLAS/torch single-threaded inside each worker process.
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    import flexbase_env  # noqa: F401  (import + load the cached numba kernels once)
+
+
+def _pool_execute(spec: RunSpec, runs_dir: str) -> dict[str, Any]:
+    return _run.execute(spec, runs_dir)
+
+
+def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = None,
+             progress: bool = True, rerun: bool = False) -> GridResult:
+    """Run ``specs`` (from :func:`evaluate.grid.build_grid` / :func:`evaluate.spec.resolve_spec`),
+    storing each result in ``<out_dir>/runs/<key>.json``; runs whose file exists are reused
+    (``rerun=True`` recomputes them). ``jobs``: worker processes (default ``os.cpu_count()``);
+    ``jobs=1`` runs in this process. A failing run is recorded in ``failures`` (its file is not
+    written) and the others go on."""
+    from tqdm.auto import tqdm
+
+    t0 = time.perf_counter()
+    runs_dir = Path(out_dir) / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    results: list[dict[str, Any] | None] = [None] * len(specs)
+    pending: list[int] = []
+    seen: dict[str, int] = {}
+    dups: list[tuple[int, int]] = []
+    for i, s in enumerate(specs):
+        if s.key in seen:  # identical run listed twice: run once
+            dups.append((i, seen[s.key]))
+            continue
+        seen[s.key] = i
+        r = None if rerun else load_result(result_path(runs_dir, s.key))
+        if r is not None:
+            results[i] = r
+        else:
+            pending.append(i)
+    out = GridResult(results, reused=len(seen) - len(pending))
+    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs: must be >= 1, got {jobs}")
+    bar = tqdm(total=len(pending), desc="runs", unit="run", disable=not progress or not pending,
+               file=sys.stderr, dynamic_ncols=True)
+
+    def done(i: int, res: dict | None, err: BaseException | None) -> None:
+        if err is not None:
+            out.failures[specs[i].key] = f"{specs[i].describe()}: {type(err).__name__}: {err}"
+        else:
+            results[i] = res
+            out.executed += 1
+        bar.update(1)
+
+    try:
+        if jobs == 1 or len(pending) <= 1:
+            import flexbase_env  # noqa: F401
+            for i in pending:
+                try:
+                    res = _run.execute(specs[i], runs_dir)
+                except Exception as exc:  # noqa: BLE001 (recorded, reported by the caller)
+                    done(i, None, exc)
+                else:
+                    done(i, res, None)
+        else:
+            import multiprocessing as mp
+
+            # spawn: fresh interpreters (no fork of a parent that may hold torch/OpenMP threads)
+            ctx = mp.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx,
+                                     initializer=_init_worker) as pool:
+                futs = {pool.submit(_pool_execute, specs[i], str(runs_dir)): i for i in pending}
+                try:
+                    for f in as_completed(futs):
+                        exc = f.exception()
+                        done(futs[f], None if exc else f.result(), exc)
+                except BaseException:
+                    for f in futs:
+                        f.cancel()
+                    raise
+    finally:
+        bar.close()
+    for i, j in dups:
+        results[i] = results[j]
+    out.wall_s = time.perf_counter() - t0
+    return out

@@ -1,0 +1,85 @@
+"""One run: simulate a :class:`~evaluate.spec.RunSpec` and store its result.
+
+    gymnasium.make("FlexBase-v0", maneuver=..., law=..., weighting=..., config=<the spec's env
+    config>, model=<its model config>) → flexbase_env.rollout.rollout(env, supervisor)
+    → flexbase_env.metrics.episode_metrics
+
+The result holds the metrics and the histories the plots need (t, E_f, γ, max_i |θ̇_i| in
+deg/s, tracking error, rounded to :data:`HISTORY_DIGITS` significant digits).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .spec import RunSpec
+from .store import digest, plain, result_path, write_json_atomic
+
+#: significant digits kept in the stored histories (metrics are stored at full precision)
+HISTORY_DIGITS = 7
+
+_SUPERVISOR_CACHE: dict[str, Any] = {}
+
+
+def supervisor_for(spec: RunSpec):
+    """The supervisor of a spec (cached per process by config and file hashes)."""
+    from supervisors import make_supervisor
+
+    ck = digest(plain([spec.supervisor_config, spec.supervisor_files]))
+    sup = _SUPERVISOR_CACHE.get(ck)
+    if sup is None:
+        sup = make_supervisor(dict(spec.supervisor_config))
+        if len(_SUPERVISOR_CACHE) > 32:
+            _SUPERVISOR_CACHE.clear()
+        _SUPERVISOR_CACHE[ck] = sup
+    return sup
+
+
+def _round_list(a: np.ndarray) -> list:
+    f = f"%.{HISTORY_DIGITS}g"
+    out = [float(f % x) for x in a.tolist()]
+    return out if all(map(math.isfinite, out)) else [x if math.isfinite(x) else None for x in out]
+
+
+def simulate(spec: RunSpec) -> dict[str, Any]:
+    """Run one spec and return its result dict (not written)."""
+    import gymnasium as gym
+
+    import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+    from flexbase_env.maneuver import load_random_config
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout
+
+    t0 = time.perf_counter()
+    sup = supervisor_for(spec)
+    # the env gets exactly the configs the key was computed from
+    env = gym.make("FlexBase-v0", maneuver=spec.maneuver, law=spec.law, weighting=spec.weighting,
+                   config=spec.env_config, model=spec.model_config,
+                   random_maneuver=load_random_config())
+    try:
+        rec = rollout(env, sup)
+    finally:
+        env.close()
+    m = episode_metrics(rec)
+    a = rec.arrays()
+    hist = {
+        "t": _round_list(a["t"]),
+        "E_f": _round_list(a["base_energy"]),
+        "gamma": _round_list(a["gamma"]),
+        "max_speed_deg_s": _round_list(np.rad2deg(np.max(np.abs(a["thetad"]), axis=1))),
+        "tracking_error": _round_list(a["tracking_error"]),
+    }
+    return {"key": spec.key, "spec": spec.as_dict(), "metrics": plain(m.as_dict()),
+            "history": hist, "elapsed_s": time.perf_counter() - t0}
+
+
+def execute(spec: RunSpec, runs_dir: str | Path) -> dict[str, Any]:
+    """Simulate one run and store its result atomically under ``runs_dir``."""
+    result = simulate(spec)
+    write_json_atomic(result_path(runs_dir, spec.key), result)
+    return result
