@@ -33,22 +33,39 @@ _JIT = dict(cache=True, nogil=True, fastmath=False)
 
 
 @njit(**_JIT)
-def _trig(q):
-    """cos and sin of the absolute angles φ = T q."""
-    c = np.empty(N)
-    s = np.empty(N)
+def _trig_into(q, c, s):
+    """cos and sin of the absolute angles φ = T q, into c and s."""
     phi = 0.0
     for a in range(N):
         phi += q[a]
         c[a] = np.cos(phi)
         s[a] = np.sin(phi)
+
+
+@njit(**_JIT)
+def _trig(q):
+    """cos and sin of the absolute angles φ = T q."""
+    c = np.empty(N)
+    s = np.empty(N)
+    _trig_into(q, c, s)
     return c, s
+
+
+@njit(**_JIT)
+def chain_scratch():
+    """Work arrays of :func:`chain_terms_into` (allocated once per RK4 step, not per stage)."""
+    return np.empty((2 * N + 4, N))
 
 
 @njit(**_JIT)
 def _suffix_transform(A, M):
     """M = Tᵀ A T for T lower-triangular ones: M[j, k] = Σ_{a≥j} Σ_{b≥k} A[a, b]."""
-    R = np.empty((N, N))
+    _suffix_transform_into(A, M, np.empty((N, N)))
+
+
+@njit(**_JIT)
+def _suffix_transform_into(A, M, R):
+    """:func:`_suffix_transform` with the work array R (N x N)."""
     for a in range(N):
         acc = 0.0
         for b in range(N - 1, -1, -1):
@@ -75,14 +92,23 @@ def mass_matrix_into(prm, q, M):
 @njit(**_JIT)
 def chain_terms(prm, q, qd, M, h, g):
     """M(q), Coriolis/centrifugal h(q, q̇) and gravity g(q), written into M, h, g."""
-    c, s = _trig(q)
-    phid = np.empty(N)
+    chain_terms_into(prm, q, qd, M, h, g, chain_scratch())
+
+
+@njit(**_JIT)
+def chain_terms_into(prm, q, qd, M, h, g, ws):
+    """:func:`chain_terms` with the work arrays ``ws`` of :func:`chain_scratch` (no allocation)."""
+    A = ws[:N]
+    R = ws[N:2 * N]
+    c = ws[2 * N]
+    s = ws[2 * N + 1]
+    phid = ws[2 * N + 2]
+    habs = ws[2 * N + 3]
+    _trig_into(q, c, s)
     acc = 0.0
     for a in range(N):
         acc += qd[a]
         phid[a] = acc
-    A = np.empty((N, N))
-    habs = np.empty(N)
     gx = prm[P_G]
     gy = prm[P_G + 1]
     for a in range(N):
@@ -92,7 +118,7 @@ def chain_terms(prm, q, qd, M, h, g):
             A[a, b] = mu * (c[a] * c[b] + s[a] * s[b])
             ha += mu * (s[a] * c[b] - c[a] * s[b]) * phid[b] * phid[b]
         habs[a] = ha
-    _suffix_transform(A, M)
+    _suffix_transform_into(A, M, R)
     acc_h = 0.0
     acc_g = 0.0
     for j in range(N - 1, -1, -1):
@@ -155,10 +181,10 @@ def robot_torque(M, h, g, pdd, thdd, tau):
 
 
 @njit(**_JIT)
-def _rhs(prm, x, thdd, dx, M, h, g, pdd):
+def _rhs(prm, x, thdd, dx, M, h, g, pdd, ws):
     q = x[:N]
     qd = x[N:]
-    chain_terms(prm, q, qd, M, h, g)
+    chain_terms_into(prm, q, qd, M, h, g, ws)
     base_acceleration(prm, q, qd, thdd, M, h, g, pdd)
     for i in range(N):
         dx[i] = qd[i]
@@ -182,18 +208,19 @@ def integrate(prm, x, thdd, dt, nsub):
     k3 = np.empty(n)
     k4 = np.empty(n)
     xt = np.empty(n)
+    ws = chain_scratch()
     hs = dt / nsub
     for _ in range(nsub):
-        _rhs(prm, x, thdd, k1, M, h, g, pdd)
+        _rhs(prm, x, thdd, k1, M, h, g, pdd, ws)
         for i in range(n):
             xt[i] = x[i] + 0.5 * hs * k1[i]
-        _rhs(prm, xt, thdd, k2, M, h, g, pdd)
+        _rhs(prm, xt, thdd, k2, M, h, g, pdd, ws)
         for i in range(n):
             xt[i] = x[i] + 0.5 * hs * k2[i]
-        _rhs(prm, xt, thdd, k3, M, h, g, pdd)
+        _rhs(prm, xt, thdd, k3, M, h, g, pdd, ws)
         for i in range(n):
             xt[i] = x[i] + hs * k3[i]
-        _rhs(prm, xt, thdd, k4, M, h, g, pdd)
+        _rhs(prm, xt, thdd, k4, M, h, g, pdd, ws)
         for i in range(n):
             x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 

@@ -241,16 +241,23 @@ def advance(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef
 
 
 @njit(cache=True, nogil=True)
+def _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs,
+                 active, status):
+    status[i] = OK
+    if active[i]:
+        status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
+                            hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
+        k[i] += 1
+
+
+@njit(cache=True, nogil=True)
 def advance_batch(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs,
                   active, status):
     """:func:`advance` for every env i with ``active[i]`` (rows of the arrays; k[i] += 1);
     status[i] = its status (OK for inactive envs)."""
     for i in range(x.shape[0]):
-        status[i] = OK
-        if active[i]:
-            status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
-                                hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
-            k[i] += 1
+        _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref,
+                     obs, active, status)
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -258,11 +265,8 @@ def advance_batch_parallel(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit
                            ef_ref, obs, active, status):
     """:func:`advance_batch` with the envs spread over numba's threads (``prange``)."""
     for i in prange(x.shape[0]):
-        status[i] = OK
-        if active[i]:
-            status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
-                                hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
-            k[i] += 1
+        _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref,
+                     obs, active, status)
 
 
 @njit(cache=True, nogil=True)
