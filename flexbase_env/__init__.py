@@ -11,10 +11,15 @@ step) → ``env`` (+ ``task`` reward) → supervisors → rollout → ``metrics`
 
 from gymnasium.envs.registration import register, registry
 
-from .config import ConfigError, EnvConfig, ManeuverConfig, ModelConfig, RandomManeuverConfig
-from .env import FlexBaseEnv
-from .laws import LAWS, WEIGHTINGS
-from .model import FlexBaseModel
+from ._numba_cache import configure as _configure_numba_cache
+
+#: numba's cache directory, named by a hash of the kernel sources (before any kernel import)
+NUMBA_CACHE_DIR = _configure_numba_cache()
+
+from .config import ConfigError, EnvConfig, ManeuverConfig, ModelConfig, RandomManeuverConfig  # noqa: E402
+from .env import FlexBaseEnv  # noqa: E402
+from .laws import LAWS, WEIGHTINGS  # noqa: E402
+from .model import FlexBaseModel  # noqa: E402
 
 __all__ = ["ConfigError", "EnvConfig", "FlexBaseEnv", "FlexBaseModel", "LAWS", "ManeuverConfig",
            "ModelConfig", "RandomManeuverConfig", "WEIGHTINGS"]
