@@ -4,6 +4,8 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TRAIN_CONFIG ?= configs/train/ppo.yaml
+TRAIN_OUT ?= runs/ppo_rw_de_W1
 
 .PHONY: run test bench study train clean
 
@@ -18,6 +20,9 @@ run: $(STAMP)
 
 study: $(STAMP)
 	$(VENV)/bin/flexbase study
+
+train: $(STAMP)
+	$(VENV)/bin/flexbase-train --config $(TRAIN_CONFIG) --out $(TRAIN_OUT)
 
 test: $(STAMP)
 	$(PY) -m pytest -q

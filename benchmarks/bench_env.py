@@ -1,4 +1,4 @@
-"""Benchmark of ``FlexBase-v0`` (issue #2 §9). A script that prints numbers, not a test::
+"""Benchmark of ``FlexBase-v0``. A script that prints numbers, not a test::
 
     python benchmarks/bench_env.py [--steps 10000] [--repeats 5] [--no-study]
 

@@ -1,4 +1,4 @@
-"""Numbers about the chosen configuration for the README (issue #2 §2): for trajectories T and Y
+"""Numbers about the chosen configuration for the README: for trajectories T and Y
 under the baseline law (u = 0, the minimum-norm solution), print
 
 - the smallest singular value of the robot Jacobian J along the path (the minimum over the

@@ -5,7 +5,7 @@ The base deflection is p = q_b − q_b,nominal. Every method takes plain numpy a
 same compiled functions the environment steps with (:mod:`flexbase_env.dynamics`,
 :mod:`flexbase_env.kinematics`).
 
-Modelling choices (the thesis leaves them open, notes §1): each link's centre of mass is at
+Modelling choices (the thesis leaves them open; README "Modelling choices"): each link's centre of mass is at
 ``com_fraction`` (default ½) of its length and its inertia is about that centre (the base values
 of Table II equal m L²/12); the payload is a mass at the end-effector with an optional
 rotational inertia about it (0: a point mass); the base joints are

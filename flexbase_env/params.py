@@ -2,7 +2,7 @@
 
 The hot path (law + integrator) is a set of numba functions that take *one* float64 array of
 parameters, so that a step costs one dispatch. The offsets below name its entries; the vector
-is built once per episode by :func:`flexbase_env.simulator.pack_params` from validated configs.
+is built once per episode by :func:`flexbase_env.simulator.episode_params` from validated configs.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Fuzzy logic supervisor of the thesis, §7.2–7.3 (eqs. 144–150, Table V).
 
-Membership function (eq. 144, corrected form, see ``docs/thesis-notes.md`` §3), r = x / x*::
+Membership function (eq. 144 in a corrected form: as printed it does not give μ(0) = 0, which
+the text requires; this form meets every property the text states), r = x / x*::
 
     μ(r) = (exp(b²/(1−r)²) − exp(b²)) / (exp(b²/(1−d)²) − exp(b²))
 

@@ -1,7 +1,7 @@
 """Shared fixtures of the physics tests: models and an INDEPENDENT reference of the chain.
 
-The reference (:class:`IndependentChain`) is written from the physical description only (the
-notes §1 and the model config): planar forward kinematics of every body, its centre of mass at
+The reference (:class:`IndependentChain`) is written from the physical description only (§5,
+Table II and the model config): planar forward kinematics of every body, its centre of mass at
 ``com_fraction · L`` of its link, inertia about that centre, the payload a point mass at the tip
 of link 5. It never reads the implementation's packed parameters (``mu``, ``prm``), so a test
 comparing the two checks the physics, not the code against itself.

@@ -1,4 +1,4 @@
-"""Validated configuration (issue #2 §7): every rejected input raises ConfigError naming the key
+"""Validated configuration: every rejected input raises ConfigError naming the key
 (as a dotted path) and what is allowed; the shipped YAML files load and hold the thesis' numbers."""
 
 from __future__ import annotations
@@ -301,7 +301,7 @@ def test_table2_yaml_matches_thesis():
     assert cfg.stiffness == (1.02e6, 2.6e6)
     assert cfg.damping_ratio == 0.02
     assert cfg.gravity == (0.0, 0.0)
-    # base inertias ≈ m L²/12 within 2 % (uniform rods about their centre, notes §1)
+    # base inertias ≈ m L²/12 within 2 % (uniform rods about their centre, Table II)
     for lk in cfg.links[:2]:
         assert lk.inertia == pytest.approx(lk.mass * lk.length**2 / 12, rel=0.02)
 

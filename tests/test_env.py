@@ -1,4 +1,4 @@
-"""The Gymnasium environment ``FlexBase-v0`` (issue #2 §6, §8): checkers, construction,
+"""The Gymnasium environment ``FlexBase-v0``: checkers, construction,
 vectorisation, determinism, episode end, info/observation consistency, action handling, render."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from flexbase_env import observation as O
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import command
 
-#: info keys the env documents (class docstring "Rewards"/"Episode End", issue §4 list)
+#: info keys the env documents (class docstring "Rewards"/"Episode End")
 STEP_INFO_KEYS = {
     "t", "gamma", "u", "theta_dd_cmd", "q", "qd", "tau", "base_energy", "tracking_error",
     "B_norm", "sigma_min_J", "reward_energy", "reward_speed", "reward_termination",
@@ -25,8 +25,8 @@ RESET_INFO_KEYS = {"t", "maneuver", "baseline_mean_energy", "base_energy", "q", 
 TERMINATION_REASONS = {"", "joint_speed_limit", "singular_jacobian", "non_finite"}
 CUSTOM = {"name": "custom", "payload_mass": 200.0, "d_m": [-0.5, 0.1], "T_m": 2.0}
 
-#: checker warnings accepted by design: the action Box is [0, 1] (the weight γ, required by the
-#: issue). The observation Box declares the ±1e6 clip (issue 8 §3), so no bound warning.
+#: checker warnings accepted by design: the action Box is [0, 1] (the weight γ, the
+#: env's action). The observation Box declares the ±1e6 clip, so no bound warning.
 ACCEPTED_WARNINGS = (
     re.compile(r"symmetric and normalized Box action space"),
 )

@@ -1,4 +1,4 @@
-"""The env's edges (issue 8 §3): stepping after the end, degenerate and out-of-model maneuvers,
+"""The env's edges: stepping after the end, degenerate and out-of-model maneuvers,
 singular poses (rejected at reset; inside the kernel a singular state ends the episode as
 ``singular_jacobian``, never an exception), declared observation bounds, action types."""
 

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of ``FlexBase-v0`` (issue #2 §6, §8): random γ sequences (0, 1, values
+"""Property-based fuzzing of ``FlexBase-v0``: random γ sequences (0, 1, values
 outside [0, 1], tiny values) over random maneuvers (payload, reachable d_m, T_m) and random laws
 and weightings never put a NaN or inf into an observation or a reward (nor into the numeric
 ``info`` entries), and every episode end is one of the documented ones.
@@ -8,7 +8,7 @@ termination (state restored to the last finite one), whose observation and rewar
 finite as well. (The numeric ``info`` entries of a ``non_finite`` step are checked by
 ``tests/test_env.py::test_non_finite_termination_info_finite``, not here.)
 
-Since issue 8 §3 the draws span the whole validated range: payload up to ``PAYLOAD_MAX``,
+The draws span the whole validated range: payload up to ``PAYLOAD_MAX``,
 T_m down to ``T_M_MIN``, every allowed sampling period dt, paths up to the robot's reach.
 ``test_any_maneuver_mapping_is_rejected_or_runs_finite`` feeds arbitrary mappings (missing
 keys, out-of-range and non-finite numbers, unreachable paths, singular initial poses): each is

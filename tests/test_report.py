@@ -1,4 +1,4 @@
-"""Reports cannot mislead: an unstable run is never counted as a reduction (§4 of issue 6)."""
+"""Reports cannot mislead: an unstable run is never counted as a reduction."""
 
 from __future__ import annotations
 

@@ -108,9 +108,20 @@ def test_evaluate_policy_accepts_supervisor(name, tiny_ppo_dir):
     from stable_baselines3.common.monitor import Monitor
 
     env = Monitor(make_env())
-    mean, std = evaluate_policy(_build(name, tiny_ppo_dir), env, n_eval_episodes=1)
+    sup = _build(name, tiny_ppo_dir)
+    rewards, lengths = evaluate_policy(sup, env, n_eval_episodes=1, return_episode_rewards=True)
     env.close()
-    assert np.isfinite(mean) and std == 0.0
+    # the same episode stepped by hand (T is deterministic): evaluate_policy ran the supervisor
+    env = make_env()
+    obs, _ = env.reset(seed=0)
+    total, n, done = 0.0, 0, False
+    while not done:
+        action, _ = sup.predict(obs, deterministic=True)
+        obs, r, terminated, truncated, _ = env.step(action)
+        total, n, done = total + r, n + 1, terminated or truncated
+    env.close()
+    assert lengths == [n] and n > 1
+    assert rewards[0] == pytest.approx(total, rel=1e-9, abs=1e-6)  # Monitor rounds to 1e-6
 
 
 def test_evaluate_policy_vectorised_fuzzy():
