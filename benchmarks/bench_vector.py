@@ -1,4 +1,4 @@
-"""Benchmark of the batched ``FlexBase-v0`` vector env (issue 9). A script that prints numbers::
+"""Benchmark of the batched ``FlexBase-v0`` vector env. A script that prints numbers::
 
     python benchmarks/bench_vector.py [--sizes 1 16 256 1024 4096] [--repeats 3] [--no-ppo]
 
