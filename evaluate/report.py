@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
-import yaml
 
+from flexbase_env.config import write_yaml
 from flexbase_env.metrics import NORMALISED, EpisodeMetrics, normalise
 
 from .supervisor_spec import BASELINE
@@ -243,13 +243,8 @@ def plot_results(results: Sequence[Mapping[str, Any]], plots_dir: str | Path,
 
 # ------------------------------------------------------------------------------ all outputs
 def write_config(path: str | Path, config: Mapping[str, Any]) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        fh.write("# Resolved evaluation config (written by flexbase evaluate; every maneuver with "
-                 "its numbers)\n")
-        yaml.safe_dump(dict(config), fh, sort_keys=False, default_flow_style=None)
-    return path
+    return write_yaml(path, config, "Resolved evaluation config (written by flexbase evaluate; "
+                                    "every maneuver with its numbers)", flow=None)
 
 
 def write_report(results: Sequence[Mapping[str, Any]], out_dir: str | Path,

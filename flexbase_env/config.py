@@ -87,6 +87,20 @@ def read_yaml(path: str | Path, what: str = "config") -> dict:
     return copy.deepcopy(_read_yaml(str(p.resolve()), p.stat().st_mtime_ns))
 
 
+def write_yaml(path: str | Path, data: Mapping[str, Any], header: str = "",
+               flow: bool | None = False) -> Path:
+    """Write a mapping as YAML (keys in order; ``header`` lines as comments) atomically: a
+    temporary file beside ``path``, then a rename. Read back by :func:`read_yaml`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = "".join(f"# {h}\n" for h in header.splitlines())
+    text += yaml.safe_dump(dict(data), sort_keys=False, default_flow_style=flow)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
+
+
 #: alias kept for the physics modules (``load_yaml("model/table2.yaml")``)
 load_yaml = read_yaml
 

@@ -216,6 +216,11 @@ def test_study_reduced_set_normalised_by_baseline(tmp_path):
     assert [r["Ef_integral"] for r in rows2] == [rows[0]["Ef_integral"], rows[1]["Ef_integral"]]
 
 
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
 def test_evaluate_config_validation(tmp_path):
     cfg = load_evaluate_config()
     assert cfg.maneuvers == ("T", "Y") and cfg.laws == ("rw_de",) and cfg.weightings == ("W1",)
@@ -232,6 +237,10 @@ def test_evaluate_config_validation(tmp_path):
         validate({"env": {"dt": -1}})
     with pytest.raises(ConfigError, match="supervisors"):
         validate({"supervisors": ["no_such_supervisor"]})
+    with pytest.raises(ConfigError, match=r"supervisors\[1\].*no such YAML file or run directory"):
+        validate({"supervisors": ["fixed_0.5", "runs/no_such_run"]})
+    with pytest.raises(ConfigError, match=r"supervisors\[0\].*gamma"):
+        validate({"supervisors": [str(_write(tmp_path / "bad.yaml", "type: fixed\ngamma: 2\n"))]})
     with pytest.raises(ConfigError, match="jobs"):
         validate({"jobs": 0})
     with pytest.raises(ConfigError, match="maneuvers"):

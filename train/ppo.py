@@ -28,10 +28,9 @@ from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0)
-from flexbase_env.config import to_dict
+from flexbase_env.config import to_dict, write_yaml
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
 
@@ -152,12 +151,7 @@ def _versions() -> dict:
 
 
 def write_config(path: Path, cfg: dict, meta: dict) -> None:
-    data = copy.deepcopy(cfg)
-    data["meta"] = meta
-    tmp = path.with_suffix(".yaml.tmp")
-    with open(tmp, "w") as fh:
-        yaml.safe_dump(data, fh, sort_keys=False)
-    tmp.replace(path)
+    write_yaml(path, {**copy.deepcopy(cfg), "meta": meta})
 
 
 def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progress: bool = True,
