@@ -104,7 +104,12 @@ def available_supervisors() -> list[str]:
 
 
 def _is_path_spec(spec: str) -> bool:
-    return "/" in spec or "\\" in spec or spec.endswith((".yaml", ".yml")) or Path(spec).is_dir()
+    """A path (a separator or a YAML suffix), or a bare name that is neither a registry name nor
+    ``fixed_<γ>`` but an existing directory (a run directory in the current directory)."""
+    if "/" in spec or "\\" in spec or spec.endswith((".yaml", ".yml")):
+        return True
+    named = (SUPERVISOR_CONFIG_DIR / f"{spec}.yaml").is_file() or spec.startswith("fixed_")
+    return not named and Path(spec).is_dir()
 
 
 def supervisor_name(spec: str) -> str:

@@ -438,3 +438,17 @@ def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
         other.parent.mkdir()
         _full_run(other, tiny_ppo[0])
         build_grid([str(run), str(other)], ["T"], env=env)
+
+
+def test_registry_names_win_over_directories_of_the_same_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ppo").mkdir()
+    (tmp_path / "ppo" / "model.zip").write_bytes(b"")
+    (tmp_path / "my_run").mkdir()
+    (tmp_path / "my_run" / "model.zip").write_bytes(b"")
+    (tmp_path / "empty_dir").mkdir()
+    assert load_supervisor_config("ppo")["path"] == "policies/ppo_rw_de_W1"
+    assert load_supervisor_config("my_run") == {"type": "ppo", "path": str(tmp_path / "my_run")}
+    assert load_supervisor_config("./ppo")["path"] == str(tmp_path / "ppo")
+    with pytest.raises(ConfigError, match="holds no trained run"):
+        load_supervisor_config("empty_dir")
