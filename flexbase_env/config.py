@@ -101,10 +101,6 @@ def write_yaml(path: str | Path, data: Mapping[str, Any], header: str = "",
     return path
 
 
-#: alias kept for the physics modules (``load_yaml("model/table2.yaml")``)
-load_yaml = read_yaml
-
-
 @functools.lru_cache(maxsize=128)
 def _read_yaml(path: str, _mtime_ns: int) -> dict:
     with open(path) as fh:

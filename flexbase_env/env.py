@@ -116,8 +116,8 @@ class FlexBaseEnv(gym.Env):
     | ``law`` | ``"rw_de"`` | ``baseline``, ``gpm``, ``mm1``, ``rpa_de``, ``rw_de`` |
     | ``weighting`` | ``"W1"`` | ``W1`` = M_θθ(θ), ``W2`` = M_θθ(θ0), ``W3`` (eq. 121) |
     | ``model`` | Table II | ``ModelConfig``, YAML path or mapping |
-    | ``config`` | ``configs/env/default.yaml`` | ``EnvConfig``, YAML path or mapping |
-    | ``random_maneuver`` | ``configs/maneuvers/random.yaml`` | ranges of the generator |
+    | ``config`` | ``EnvConfig()`` (listed in ``configs/env/default.yaml``) | ``EnvConfig``, YAML path or mapping |
+    | ``random_maneuver`` | ``RandomManeuverConfig()`` (``configs/maneuvers/random.yaml``) | ranges of the generator |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` |
     | ``**overrides`` | | any ``EnvConfig`` key, e.g. ``dt=0.005``, ``joint_speed_limit_deg_s=90`` |
 

@@ -8,7 +8,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from .config import ConfigError, ManeuverConfig, RandomManeuverConfig, from_dict, load_yaml
+from .config import ConfigError, ManeuverConfig, RandomManeuverConfig, from_dict, read_yaml
 
 NAMED = ("T", "Y")
 #: seed of the evaluation's ``random:N`` maneuvers. Training uses other seeds (its envs
@@ -27,7 +27,7 @@ def named_maneuver(name: str) -> ManeuverConfig:
     """Trajectory ``"T"`` or ``"Y"`` from ``configs/maneuvers/<name>.yaml``."""
     if name not in NAMED:
         raise ConfigError(f"maneuver: must be one of {list(NAMED)}, 'random' or a mapping, got {name!r}")
-    return from_dict(ManeuverConfig, load_yaml(f"maneuvers/{name}.yaml"), f"maneuver {name}")
+    return from_dict(ManeuverConfig, read_yaml(f"maneuvers/{name}.yaml", "maneuver"), f"maneuver {name}")
 
 
 def load_random_config(source: Mapping | RandomManeuverConfig | None = None) -> RandomManeuverConfig:

@@ -21,7 +21,7 @@ from flexbase_env.config import (
     from_dict,
     load_env_config,
     load_model_config,
-    load_yaml,
+    read_yaml,
     parse_yaml,
     to_dict,
 )
@@ -32,7 +32,7 @@ from flexbase_env.model import FlexBaseModel
 
 
 def table2() -> dict:
-    return copy.deepcopy(load_yaml("model/table2.yaml"))
+    return copy.deepcopy(read_yaml("model/table2.yaml"))
 
 
 def with_link(i: int, **kw) -> dict:
@@ -335,13 +335,13 @@ def test_random_yaml_loads():
     for key in ("payload_mass", "distance", "direction_deg", "T_m"):
         lo, hi = getattr(cfg, key)
         assert lo <= hi
-    assert cfg == from_dict(RandomManeuverConfig, load_yaml("maneuvers/random.yaml"))
+    assert cfg == from_dict(RandomManeuverConfig, read_yaml("maneuvers/random.yaml"))
 
 
 @pytest.mark.parametrize("path", sorted(p.relative_to(CONFIG_DIR).as_posix()
                                         for p in (Path(CONFIG_DIR) / "maneuvers").glob("*.yaml")))
 def test_every_maneuver_yaml_loads(path):
-    data = load_yaml(path)
+    data = read_yaml(path)
     cls = RandomManeuverConfig if path.endswith("random.yaml") else ManeuverConfig
     obj = from_dict(cls, data, path)
     assert from_dict(cls, to_dict(obj)) == obj  # round trip

@@ -53,6 +53,7 @@ from flexbase_env.config import (
     to_dict,
 )
 from flexbase_env.maneuver import load_random_config
+from supervisors.gamma_map import GAMMA_MIN
 
 from .wrappers import check_maneuver_mix
 
@@ -119,7 +120,7 @@ class TrainEnvConfig:
     weighting: str = setting("W1", choices=WEIGHTINGS)
     maneuver_mix: Any = setting(default_factory=lambda: {"T": 0.25, "Y": 0.25, "random": 0.5},
                                 check=check_maneuver_mix)
-    gamma_min: float = setting(1.0e-5, 0.0, 1.0, lo_open=True, hi_open=True)
+    gamma_min: float = setting(GAMMA_MIN, 0.0, 1.0, lo_open=True, hi_open=True)
     overrides: Any = setting(default_factory=dict, check=_overrides)
     random_maneuver: Any = setting(None, check=_random_maneuver)
 
