@@ -9,6 +9,13 @@ accepted), ``bool``, ``str`` (optional ``choices``), ``Literal[...]``, ``tuple[X
 ``dict[str, X]``, ``Optional[X]``, nested config dataclasses, a union of config dataclasses
 tagged by their ``type`` field, and ``Any`` with a custom ``check``.
 
+Why this engine and not pydantic: it was already the env's validator (``gym.make`` builds an
+``EnvConfig`` on every call), it adds no dependency to ``import flexbase_env``, its configs are
+plain frozen dataclasses (hashable, picklable into worker processes, usable as dict keys), and
+every error has one format: the dotted key, the allowed range or set, the value given. What
+pydantic would add here (coercion, JSON schema) is not wanted: ``"0.01"`` for a number is an
+error, not a conversion.
+
 Defaults live in the dataclasses only. The YAML files that list defaults
 (``configs/env/default.yaml``, ``configs/maneuvers/random.yaml``, ``configs/evaluate/default.yaml``)
 are generated from them by :func:`default_yaml` (``python -m configs`` rewrites them;
