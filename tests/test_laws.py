@@ -13,13 +13,9 @@ import pytest
 
 from conftest import PAYLOAD_T, env_config, random_states
 from flexbase_env import laws, simulator
-from flexbase_env.config import ManeuverConfig
+from flexbase_env.config import LAWS, REDUNDANCY_LAWS as ACTIVE, WEIGHTINGS, ManeuverConfig
 from flexbase_env.maneuver import named_maneuver
 from flexbase_env.params import D_EF, N_DIAG
-
-LAWS = ("baseline", "gpm", "mm1", "rpa_de", "rw_de")
-ACTIVE = ("gpm", "mm1", "rpa_de", "rw_de")
-WEIGHTINGS = ("W1", "W2", "W3")
 
 
 # ------------------------------------------------------------------ helpers
