@@ -9,3 +9,9 @@
 The goal check of a trained policy is a report of the evaluation harness:
 ``flexbase evaluate --supervisors <run dir> ... --goal <name>`` (:mod:`evaluate.goal`).
 """
+
+from supervisors.gamma_map import SAFE_GAMMA_CENTER
+
+from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
+
+__all__ = ["LogGammaAction", "ManeuverCycle", "ManeuverMix", "SAFE_GAMMA_CENTER"]
