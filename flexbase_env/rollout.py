@@ -20,6 +20,8 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
     obs, info = env.reset(seed=seed, options=options)
     if hasattr(supervisor, "reset"):
         supervisor.reset()
+    if hasattr(supervisor, "check_env"):  # e.g. a policy warns on a law it was not trained on
+        supervisor.check_env(env)
     record = EpisodeRecord(dt=env.unwrapped.config.dt, T_m=env.unwrapped.maneuver.T_m)
     state = None
     start = np.ones((1,), dtype=bool)

@@ -86,6 +86,19 @@ class PolicyDir:
         vn = next((p for p in stats if p.is_file()), None)
         return PolicyFiles(model, vn, self.config if self.config.is_file() else None)
 
+    def training(self) -> dict:
+        """What ``config.yaml`` says about the training env: ``law``, ``weighting`` (None if not
+        given) and ``norm_obs`` (False if not given); all None/False without a config."""
+        out = {"law": None, "weighting": None, "norm_obs": False}
+        if not self.config.is_file():
+            return out
+        cfg = read_yaml(self.config, "training config")
+        env = cfg.get("env") if isinstance(cfg.get("env"), dict) else {}
+        norm = cfg.get("normalize") if isinstance(cfg.get("normalize"), dict) else {}
+        out["law"], out["weighting"] = env.get("law"), env.get("weighting")
+        out["norm_obs"] = bool(norm.get("norm_obs", False))
+        return out
+
     def gamma_min(self) -> float | None:
         """``gamma_min`` of ``config.yaml`` (top level, or one level down as in
         ``env: {gamma_min: ...}``), None without a config or the key."""

@@ -9,6 +9,7 @@ does: clip((obs − mean) / sqrt(var + ε), −clip_obs, clip_obs).
 from __future__ import annotations
 
 import pickle
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,10 @@ class PPOSupervisor(Supervisor):
             (γ = (a + 1)/2), ``"identity"`` (γ = a, for a policy that acts in [0, 1]), or a
             callable a → γ.
         gamma_min: γ_min of the ``"log"`` mapping.
+        gamma_center: γ at a = 0 of the ``"log"`` mapping (None: sqrt(γ_min); see
+            :mod:`supervisors.gamma_map`).
+        trained_on: ``(law, weighting)`` of the training env, if known (:meth:`from_dir` reads
+            it from ``config.yaml``): running on another one warns (:meth:`check_env`).
     """
 
     def __init__(
@@ -44,13 +49,19 @@ class PPOSupervisor(Supervisor):
         vecnormalize_path: str | Path | None = None,
         gamma_mapping: GammaMapping = "log",
         gamma_min: float = GAMMA_MIN,
+        gamma_center: float | None = None,
+        trained_on: tuple[str | None, str | None] | None = None,
     ) -> None:
         from stable_baselines3 import PPO
 
         model_path = Path(model_path)
         if not model_path.is_file():
             raise FileNotFoundError(f"PPO model file not found: {model_path}")
-        self.model = PPO.load(str(model_path), device="cpu")
+        try:
+            self.model = PPO.load(str(model_path), device="cpu")
+        except Exception as exc:  # a truncated or foreign file: name it
+            raise ValueError(f"PPO model file {model_path} could not be loaded "
+                             f"({type(exc).__name__}: {exc})") from exc
         shape = self.model.observation_space.shape
         if shape != (OBS_DIM,):
             raise ValueError(f"model observation space must have shape ({OBS_DIM},); got {shape}")
@@ -60,16 +71,20 @@ class PPOSupervisor(Supervisor):
         self.vecnormalize_path = Path(vecnormalize_path) if vecnormalize_path is not None else None
         self._norm = self._load_norm(self.vecnormalize_path) if self.vecnormalize_path else None
         self.gamma_min = float(gamma_min)
-        self._map = self._make_mapping(gamma_mapping, self.gamma_min)
+        self.gamma_center = None if gamma_center is None else float(gamma_center)
+        self._map = self._make_mapping(gamma_mapping, self.gamma_min, self.gamma_center)
         self.gamma_mapping = gamma_mapping
+        self.trained_on = trained_on
+        self._warned: set[tuple[str, str]] = set()
 
     @staticmethod
-    def _make_mapping(mapping: GammaMapping, gamma_min: float) -> Callable[[np.ndarray], np.ndarray]:
+    def _make_mapping(mapping: GammaMapping, gamma_min: float,
+                      gamma_center: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
         if callable(mapping):
             return mapping
         if mapping == "log":
-            action_to_gamma(0.0, gamma_min)  # validates gamma_min
-            return lambda a: action_to_gamma(a, gamma_min)
+            action_to_gamma(0.0, gamma_min, gamma_center)  # validates gamma_min, gamma_center
+            return lambda a: action_to_gamma(a, gamma_min, gamma_center)
         if mapping == "linear":
             return lambda a: (np.clip(a, -1.0, 1.0) + 1.0) / 2.0
         if mapping == "identity":
@@ -80,28 +95,61 @@ class PPOSupervisor(Supervisor):
     def _load_norm(path: Path) -> dict[str, Any] | None:
         if not path.is_file():
             raise FileNotFoundError(f"VecNormalize file not found: {path}")
-        with open(path, "rb") as fh:
-            vn = pickle.load(fh)
-        if not getattr(vn, "norm_obs", True):
-            return None
-        rms = vn.obs_rms
-        mean, var = np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64)
+        try:
+            with open(path, "rb") as fh:
+                vn = pickle.load(fh)
+            if not getattr(vn, "norm_obs", True):
+                return None
+            rms = vn.obs_rms
+            mean = np.asarray(rms.mean, dtype=np.float64)
+            var = np.asarray(rms.var, dtype=np.float64)
+            eps, clip = float(vn.epsilon), float(vn.clip_obs)
+        except Exception as exc:  # truncated, corrupt or not a VecNormalize pickle
+            raise ValueError(f"VecNormalize file {path} could not be read as VecNormalize "
+                             f"statistics ({type(exc).__name__}: {exc})") from exc
         if mean.shape != (OBS_DIM,):
             raise ValueError(f"VecNormalize obs_rms must have shape ({OBS_DIM},); got {mean.shape}")
-        return {"mean": mean, "std": np.sqrt(var + float(vn.epsilon)), "clip": float(vn.clip_obs)}
+        return {"mean": mean, "std": np.sqrt(var + eps), "clip": clip}
 
     @classmethod
     def from_dir(cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any) -> "PPOSupervisor":
         """Load a trained run directory: the files :meth:`PolicyDir.select` names (the model,
         the VecNormalize statistics saved with it) and ``gamma_min`` from its ``config.yaml``.
-        ``kwargs`` override these and go to ``__init__``."""
+        ``kwargs`` override these and go to ``__init__``. A config with ``norm_obs: true``
+        whose statistics file is missing is an error (the policy would see raw observations);
+        the config's law and weighting become ``trained_on``."""
         run = PolicyDir(run_dir)
         files = run.select(prefer_best)
+        trained = run.training()
+        if (trained["norm_obs"] and files.vecnormalize is None
+                and kwargs.get("vecnormalize_path") is None):
+            want = run.best_vecnormalize if files.model == run.best_model else run.vecnormalize
+            raise FileNotFoundError(
+                f"VecNormalize file not found: {want} ({run.config} says normalize.norm_obs: "
+                f"true, so {files.model.name} expects normalised observations)")
         kwargs.setdefault("vecnormalize_path", files.vecnormalize)
+        kwargs.setdefault("trained_on", (trained["law"], trained["weighting"]))
         gmin = run.gamma_min()
         if gmin is not None:
             kwargs.setdefault("gamma_min", gmin)
         return cls(files.model, **kwargs)
+
+    def check_env(self, env: Any) -> None:
+        """Warn (once per pair) if ``env`` runs another law or weighting than the policy was
+        trained on; :func:`flexbase_env.rollout.rollout` calls it at every episode."""
+        if not self.trained_on:
+            return
+        cfg = getattr(getattr(env, "unwrapped", env), "config", None)
+        if cfg is None:
+            return
+        here = (cfg.law, cfg.weighting)
+        law, wgt = self.trained_on
+        if (law is not None and law != here[0]) or (wgt is not None and wgt != here[1]):
+            if here not in self._warned:
+                self._warned.add(here)
+                warnings.warn(f"PPO policy {self.model_path} was trained on law/weighting "
+                              f"{law}/{wgt} but runs on {here[0]}/{here[1]}", UserWarning,
+                              stacklevel=2)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the policy saw them in training (float32)."""
@@ -118,5 +166,6 @@ class PPOSupervisor(Supervisor):
     def __repr__(self) -> str:
         return (f"PPOSupervisor(model_path={str(self.model_path)!r}, vecnormalize_path="
                 f"{str(self.vecnormalize_path) if self.vecnormalize_path else None!r}, "
-                f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min})")
+                f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min}, "
+                f"gamma_center={self.gamma_center})")
 
