@@ -23,14 +23,18 @@ from flexbase_env.config import ConfigError
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flexbase-train", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--config", default="configs/train/ppo.yaml",
-                   help="training YAML (default: %(default)s; a bare name is looked up under configs/train/)")
+    p.add_argument("--config", default="ppo",
+                   help="training YAML (default: %(default)s, the configs/train/ppo.yaml shipped "
+                        "with the package; a bare name is looked up under configs/train/)")
     p.add_argument("--out", default=None, help="output directory (default: runs/<config stem>_s<seed>)")
     p.add_argument("--seed", type=int, default=None, help="override the config's seed")
     p.add_argument("--total-timesteps", type=int, default=None, help="override n_timesteps (total budget)")
     p.add_argument("--n-envs", type=int, default=None, help="override n_envs")
     p.add_argument("--resume", default=None, metavar="CHECKPOINT.zip",
                    help="continue from a saved model; its VecNormalize pickle is found beside it")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete the contents of an existing --out first (without it, or "
+                        "--resume, a non-empty --out is refused)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (tests, CI)")
     p.add_argument("-v", "--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     return p
@@ -55,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
     from .config import load_config
-    from .ppo import train
+    from .ppo import SetupError, train
 
     cfg_path = _resolve_config_path(args.config)
     try:
@@ -67,8 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{Path(cfg_path).stem}_s{cfg['seed']}"
     argv_list = sys.argv[1:] if argv is None else list(argv)
     command = "flexbase-train " + " ".join(shlex.quote(a) for a in argv_list)
-    res = train(cfg, out, resume=args.resume, progress=not args.no_progress, command=command,
-                verbose=args.verbose)
+    try:
+        res = train(cfg, out, resume=args.resume, progress=not args.no_progress, command=command,
+                    verbose=args.verbose, overwrite=args.overwrite)
+    except SetupError as exc:
+        print(f"flexbase-train: {exc}", file=sys.stderr)
+        return 2
     print(f"flexbase-train: {res['status']} at {res['num_timesteps']} steps in "
           f"{res['wall_time_s']:.0f} s; saved {out}/model.zip, vecnormalize.pkl, config.yaml")
     return 130 if res["status"] == "interrupted" else 0

@@ -14,6 +14,11 @@ Output directory (``out``)::
 The names are those of :class:`supervisors.policy_dir.PolicyDir`, which
 ``PPOSupervisor.from_dir(out)`` and the evaluation's run key use too.
 See :mod:`train.config` for the seeds and why the validation set is disjoint from training.
+
+A folder holds one run: training into a non-empty ``out`` is refused unless it resumes
+(``resume``: the evaluation history up to the checkpoint's step and the best score carry over,
+later evaluations and TensorBoard events of the abandoned segment are dropped, so no step is
+logged twice) or ``overwrite`` (the folder is emptied first).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import copy
 import platform
 import re
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -150,16 +156,106 @@ def _versions() -> dict:
             "numpy": str(np.__version__)}
 
 
+class SetupError(Exception):
+    """A bad output folder or resume file, found before anything is written (the CLI prints
+    it and exits with status 2)."""
+
+
+class OutExistsError(SetupError, FileExistsError):
+    pass
+
+
+class ResumeNotFoundError(SetupError, FileNotFoundError):
+    pass
+
+
+class OptionsError(SetupError, ValueError):
+    pass
+
+
+def check_out(out: Path, resume: Path | None, overwrite: bool) -> None:
+    """Refuse to mix two runs in one folder (module docstring); with ``overwrite`` empty it."""
+    if resume is not None and overwrite:
+        raise OptionsError("--resume and --overwrite exclude each other (a resume continues the "
+                         "run in --out, --overwrite deletes it)")
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OutExistsError(f"--out {out} exists and is not a directory")
+    content = sorted(p.name for p in out.iterdir())
+    if not content or resume is not None:
+        return
+    if not overwrite:
+        shown = ", ".join(content[:6]) + (", ..." if len(content) > 6 else "")
+        raise OutExistsError(f"--out {out} already holds a run ({shown}); pass --resume "
+                              f"<checkpoint.zip> to continue it or --overwrite to replace it")
+    for p in out.iterdir():
+        shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+
+
+def check_resume(resume: Path, use_norm: bool) -> Path | None:
+    """The checkpoint and its VecNormalize pickle must exist (checked before anything is
+    written); returns the pickle (None without normalisation)."""
+    if not resume.is_file():
+        raise ResumeNotFoundError(f"--resume: checkpoint not found: {resume}")
+    if not use_norm:
+        return None
+    vn_path = matching_vecnormalize(resume)
+    if not vn_path.is_file():
+        raise ResumeNotFoundError(f"--resume: no VecNormalize statistics {vn_path} for {resume}")
+    return vn_path
+
+
+def restore_evaluations(cb, npz: Path, up_to: int) -> None:
+    """Continue an EvalCallback's history from a previous ``evaluations.npz``: the
+    evaluations at steps <= ``up_to`` (the checkpoint) are kept and appended to; the best
+    score is the best of *all* previous evaluations, i.e. that of ``best_model.zip``, which a
+    later evaluation replaces only by beating it."""
+    if not npz.is_file():
+        return
+    with np.load(npz) as ev:
+        ts, res, lens = ev["timesteps"], ev["results"], ev["ep_lengths"]
+        succ = ev["successes"] if "successes" in ev.files else None
+    if len(ts):
+        cb.best_mean_reward = float(np.max(np.mean(res, axis=1)))
+    keep = ts <= up_to
+    cb.evaluations_timesteps = [int(t) for t in ts[keep]]
+    cb.evaluations_results = [list(r) for r in res[keep]]
+    cb.evaluations_length = [list(n) for n in lens[keep]]
+    if succ is not None:
+        cb.evaluations_successes = [list(x) for x in succ[keep]]
+
+
+def truncate_tensorboard(tb_dir: Path, up_to: int) -> None:
+    """Drop TensorBoard events after step ``up_to`` (a resumed segment logs them again)."""
+    from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+    from tensorboard.summary.writer.record_writer import RecordWriter
+
+    for path in sorted(tb_dir.rglob("events.out.tfevents.*")):
+        events = list(EventFileLoader(str(path)).Load())
+        kept = [e for e in events if e.step <= up_to or e.HasField("file_version")]
+        if len(kept) == len(events):
+            continue
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "wb") as fh:
+            w = RecordWriter(fh)
+            for e in kept:
+                w.write(e.SerializeToString())
+            w.flush()
+        tmp.replace(path)
+
+
 def write_config(path: Path, cfg: dict, meta: dict) -> None:
     write_yaml(path, {**copy.deepcopy(cfg), "meta": meta})
 
 
 def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progress: bool = True,
-          command: str | None = None, verbose: int = 0) -> dict:
+          command: str | None = None, verbose: int = 0, overwrite: bool = False) -> dict:
     """Train PPO with the (validated) config ``cfg`` into ``out``; returns a summary dict.
 
     ``cfg["n_timesteps"]`` is the TOTAL step budget: on ``resume`` the run continues from the
-    checkpoint's step count (``reset_num_timesteps=False``) up to it.
+    checkpoint's step count (``reset_num_timesteps=False``) up to it. A non-empty ``out`` is
+    refused (``FileExistsError``) unless ``resume`` or ``overwrite`` (module docstring).
     """
     import torch
     from stable_baselines3 import PPO
@@ -169,12 +265,15 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
 
     cfg = validate_config(cfg)
     out = Path(out)
+    resume = Path(resume) if resume is not None else None
+    norm = cfg["normalize"]
+    use_norm = norm["norm_obs"] or norm["norm_reward"]
+    vn_path = check_resume(resume, use_norm) if resume is not None else None
+    check_out(out, resume, overwrite)
     out.mkdir(parents=True, exist_ok=True)
     if cfg["torch_threads"] > 0:
         torch.set_num_threads(cfg["torch_threads"])
     n_envs = cfg["n_envs"]
-    norm = cfg["normalize"]
-    use_norm = norm["norm_obs"] or norm["norm_reward"]
 
     meta = {"command": command or " ".join(sys.argv), "seed": cfg["seed"],
             "gamma_min": cfg["env"]["gamma_min"], "resume": str(resume) if resume else None,
@@ -186,13 +285,7 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
 
     venv = make_train_vec_env(cfg)
     if resume is not None:
-        resume = Path(resume)
-        if not resume.is_file():
-            raise FileNotFoundError(f"--resume: checkpoint not found: {resume}")
-        if use_norm:
-            vn_path = matching_vecnormalize(resume)
-            if not vn_path.is_file():
-                raise FileNotFoundError(f"--resume: no VecNormalize statistics {vn_path} for {resume}")
+        if vn_path is not None:
             venv = VecNormalize.load(str(vn_path), venv)
             venv.training = True
             venv.norm_reward = norm["norm_reward"]
@@ -238,11 +331,16 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         assert PolicyDir.BEST_MODEL == "best_model.zip"
         val = validation_maneuvers(cfg)
         eval_env = make_eval_vec_env(cfg, val)
-        callbacks.append(EvalCallback(
+        eval_cb = EvalCallback(
             eval_env, n_eval_episodes=len(val), eval_freq=max(cfg["eval"]["freq"] // n_envs, 1),
             best_model_save_path=str(out), log_path=str(out / "eval"),
             deterministic=cfg["eval"]["deterministic"], callback_on_new_best=_SaveBestNorm(),
-            verbose=verbose))
+            verbose=verbose)
+        if resume is not None:
+            restore_evaluations(eval_cb, out / "eval" / "evaluations.npz", start_steps)
+        callbacks.append(eval_cb)
+    if resume is not None and (out / "tb").is_dir():
+        truncate_tensorboard(out / "tb", start_steps)
 
     remaining = max(cfg["n_timesteps"] - start_steps, 0)
     t0 = time.time()
