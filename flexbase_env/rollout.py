@@ -33,3 +33,83 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
         record.append(info)
         if terminated or truncated:
             return record
+
+
+def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
+                  deterministic: bool = True, **env_kwargs: Any) -> list[EpisodeRecord]:
+    """One full episode in each of ``num_envs`` envs stepped together by the batched kernel
+    (:class:`~flexbase_env.vector.FlexBaseVectorEnv`); the same records as :func:`rollout` of
+    each env alone.
+
+    ``env_kwargs`` are those of the vector env: a list of ``num_envs`` values gives one per env
+    (``maneuver``, ``law``, ``weighting``, ``config``, ``model``, any ``EnvConfig`` key), e.g.
+    a robustness scan over poses and maneuvers::
+
+        recs = rollout_batch(FixedGamma(0.1), 3, maneuver=["T", "Y", {...}], law="rw_de")
+
+    ``supervisor``: one supervisor acting on the batch of observations (its ``predict`` takes
+    ``(num_envs, OBS_DIM)``; :class:`~supervisors.base.Supervisor` subclasses do), or a list of
+    ``num_envs`` supervisors (each called on the rows of the envs it drives, so that e.g. one
+    batch holds several fixed γ). ``seed``: env i is reset with ``seed + i`` (random
+    maneuvers). Envs whose episode ended are no longer recorded; the batch runs until the
+    longest episode ends.
+    """
+    from .vector import FlexBaseVectorEnv
+
+    if isinstance(supervisor, (list, tuple)):
+        if len(supervisor) != num_envs:
+            raise ValueError(f"supervisor: a list needs num_envs = {num_envs} entries, "
+                             f"got {len(supervisor)}")
+        groups: dict[int, tuple[Any, np.ndarray]] = {}
+        for i, s in enumerate(supervisor):
+            groups.setdefault(id(s), (s, []))[1].append(i)
+        groups = {k: (s, np.asarray(rows)) for k, (s, rows) in groups.items()}
+    else:
+        groups = {id(supervisor): (supervisor, np.arange(num_envs))}
+    envs = FlexBaseVectorEnv(num_envs, autoreset_mode="NextStep", **env_kwargs)
+    try:
+        obs, _ = envs.reset(seed=seed)
+        for s, _rows in groups.values():
+            if hasattr(s, "reset"):
+                s.reset()
+        meta = [(e.config.dt, e.maneuver.T_m) for e in envs.envs]  # before any autoreset
+        cols: dict[str, list] = {k: [] for k in _RECORD_KEYS}
+        running = np.ones(num_envs, bool)
+        length = np.zeros(num_envs, np.int64)
+        reasons = [""] * num_envs
+        start = True
+        actions = np.zeros((num_envs, 1), np.float32)
+        state: dict[int, Any] = {}
+        while running.any():
+            for key, (s, rows) in groups.items():
+                a, state[key] = s.predict(obs[rows], state=state.get(key),
+                                          episode_start=np.full(len(rows), start),
+                                          deterministic=deterministic)
+                actions[rows] = np.asarray(a, np.float32).reshape(len(rows), 1)
+            start = False
+            obs, _r, term, trunc, info = envs.step(actions)
+            for k in _RECORD_KEYS:
+                cols[k].append(info[k])
+            length += running
+            for i in np.flatnonzero(running & term):
+                reasons[i] = info["termination_reason"][i]
+            running &= ~(term | trunc)
+    finally:
+        envs.close()
+    arr = {k: np.asarray(v) for k, v in cols.items()}
+    records = []
+    for i, (dt, T_m) in enumerate(meta):
+        rec = EpisodeRecord(dt=dt, T_m=T_m)
+        n = int(length[i])
+        for k in _RECORD_KEYS:
+            if k != "qd":
+                setattr(rec, k, list(arr[k][:n, i]))
+        rec.thetad = list(arr["qd"][:n, i, 2:])
+        rec.termination_reason = reasons[i]
+        records.append(rec)
+    return records
+
+
+#: the info entries an EpisodeRecord keeps (see EpisodeRecord.append)
+_RECORD_KEYS = ("t", "base_energy", "tracking_error", "tau", "tau_sq", "qd", "thetad_peak",
+                "gamma", "B_norm", "sigma_min_J")

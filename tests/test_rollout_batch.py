@@ -1,0 +1,47 @@
+"""rollout_batch (the batched kernel) against rollout of each env alone."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import flexbase_env  # noqa: F401
+from flexbase_env.metrics import episode_metrics
+from flexbase_env.rollout import rollout, rollout_batch
+from supervisors import FixedGamma, FuzzySupervisor
+
+SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
+
+
+def _same(a, b):
+    ra, rb = a.arrays(), b.arrays()
+    assert set(ra) == set(rb)
+    for k in ra:
+        assert ra[k].shape == rb[k].shape, k
+        np.testing.assert_allclose(ra[k], rb[k], rtol=1e-12, atol=1e-12, err_msg=k)
+    assert a.termination_reason == b.termination_reason
+    assert a.dt == b.dt and a.T_m == b.T_m
+    np.testing.assert_equal(episode_metrics(a).as_dict(), episode_metrics(b).as_dict())
+
+
+def test_fuzzy_on_a_batch_equals_single_rollouts():
+    maneuvers = ["T", "Y", SHORT, "random"]
+    laws = ["rw_de", "mm1", "gpm", "rpa_de"]
+    sup = FuzzySupervisor.from_case("case3")
+    recs = rollout_batch(sup, 4, maneuver=maneuvers, law=laws, seed=5)
+    for i, (m, law) in enumerate(zip(maneuvers, laws)):
+        env = gym.make("FlexBase-v0", maneuver=m, law=law)
+        _same(recs[i], rollout(env, sup, seed=5 + i))
+
+
+def test_per_env_fixed_gammas_with_unstable_runs():
+    gammas = [1e-5, 1e-2, 0.1, 1.0]
+    sups = [FixedGamma(g) for g in gammas]
+    recs = rollout_batch(sups, 4, maneuver="T")
+    assert recs[0].termination_reason and not recs[3].termination_reason  # ends differ
+    assert len(recs[0].t) < len(recs[3].t)
+    for g, rec in zip(gammas, recs):
+        _same(rec, rollout(gym.make("FlexBase-v0", maneuver="T"), FixedGamma(g)))
+    with pytest.raises(ValueError, match="supervisor"):
+        rollout_batch(sups[:2], 4)
