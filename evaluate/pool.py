@@ -41,6 +41,34 @@ def _pool_execute(spec: RunSpec, runs_dir: str) -> dict[str, Any]:
     return _run.execute(spec, runs_dir)
 
 
+#: most runs stepped together in one batch (bounds the memory of the recorded histories)
+MAX_BATCH = 256
+
+
+def _execute_chunk(specs: Sequence[RunSpec], runs_dir: str) -> list[tuple[Any, Any]]:
+    """(result, None) or (None, error) per spec: fixed-γ and fuzzy runs of the chunk together
+    on the batched kernel (:func:`evaluate.run.execute_batch`); if the batch fails, each run
+    alone, so that a failure is recorded against its own run."""
+    try:
+        return [(r, None) for r in _run.execute_batch(list(specs), runs_dir)]
+    except Exception:  # noqa: BLE001 (rerun one by one to find the failing run)
+        out = []
+        for spec in specs:
+            try:
+                out.append((_run.execute(spec, runs_dir), None))
+            except Exception as exc:  # noqa: BLE001
+                out.append((None, exc))
+        return out
+
+
+def _chunks(indices: list[int], parts: int) -> list[list[int]]:
+    """``indices`` in at least ``parts`` chunks of at most MAX_BATCH, sizes balanced."""
+    if not indices:
+        return []
+    n = max(parts, -(-len(indices) // MAX_BATCH))
+    return [c for c in (indices[k::n] for k in range(n)) if c]
+
+
 def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = None,
              progress: bool = True, rerun: bool = False) -> GridResult:
     """Run ``specs`` (from :func:`evaluate.grid.build_grid` / :func:`evaluate.spec.resolve_spec`),
@@ -82,10 +110,24 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
             out.executed += 1
         bar.update(1)
 
+    # fixed-γ and fuzzy runs go in batches on the batched kernel, the others one by one
+    batched = [i for i in pending
+               if specs[i].supervisor_config.get("type") in _run.BATCHED_TYPES]
+    in_batch = set(batched)
+    single = [i for i in pending if i not in in_batch]
+    parts = 1 if jobs == 1 else jobs
+    chunks = _chunks(batched, parts)
+
+    def chunk_done(chunk: list[int], outs) -> None:
+        for i, (res, err) in zip(chunk, outs):
+            done(i, res, err)
+
     try:
         if jobs == 1 or len(pending) <= 1:
             import flexbase_env  # noqa: F401
-            for i in pending:
+            for chunk in chunks:
+                chunk_done(chunk, _execute_chunk([specs[i] for i in chunk], str(runs_dir)))
+            for i in single:
                 try:
                     res = _run.execute(specs[i], runs_dir)
                 except Exception as exc:  # noqa: BLE001 (recorded, reported by the caller)
@@ -99,11 +141,21 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
             ctx = mp.get_context("spawn")
             with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx,
                                      initializer=_init_worker) as pool:
-                futs = {pool.submit(_pool_execute, specs[i], str(runs_dir)): i for i in pending}
+                futs = {pool.submit(_execute_chunk, [specs[i] for i in c], str(runs_dir)): c
+                        for c in chunks}
+                futs.update({pool.submit(_pool_execute, specs[i], str(runs_dir)): i
+                             for i in single})
                 try:
                     for f in as_completed(futs):
                         exc = f.exception()
-                        done(futs[f], None if exc else f.result(), exc)
+                        target = futs[f]
+                        if isinstance(target, list):  # a chunk of batched runs
+                            if exc is not None:
+                                chunk_done(target, [(None, exc)] * len(target))
+                            else:
+                                chunk_done(target, f.result())
+                        else:
+                            done(target, None if exc else f.result(), exc)
                 except BaseException:
                     for f in futs:
                         f.cancel()

@@ -52,7 +52,6 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
 
     import flexbase_env  # noqa: F401  (registers FlexBase-v0)
     from flexbase_env.maneuver import load_random_config
-    from flexbase_env.metrics import episode_metrics
     from flexbase_env.rollout import rollout
 
     t0 = time.perf_counter()
@@ -65,6 +64,13 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
         rec = rollout(env, sup)
     finally:
         env.close()
+    return _result(spec, rec, time.perf_counter() - t0)
+
+
+def _result(spec: RunSpec, rec, elapsed_s: float) -> dict[str, Any]:
+    """The stored result of one run from its episode record."""
+    from flexbase_env.metrics import episode_metrics
+
     m = episode_metrics(rec)
     a = rec.arrays()
     hist = {
@@ -75,7 +81,43 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
         "tracking_error": _round_list(a["tracking_error"]),
     }
     return {"key": spec.key, "spec": spec.as_dict(), "metrics": plain(m.as_dict()),
-            "history": hist, "elapsed_s": time.perf_counter() - t0}
+            "history": hist, "elapsed_s": elapsed_s}
+
+
+#: supervisor types whose runs :func:`simulate_batch` steps together (stateless or per-row state,
+#: float64 γ per row: the same γ alone or in a batch). PPO runs go one by one through
+#: :func:`simulate` (a batched network forward pass need not round like a single one).
+BATCHED_TYPES = ("fixed", "fuzzy")
+
+
+def simulate_batch(specs: list[RunSpec]) -> list[dict[str, Any]]:
+    """Simulate fixed-γ and fuzzy specs together on the batched kernel
+    (:func:`flexbase_env.rollout.rollout_batch`); each result equals :func:`simulate` of its spec
+    except ``elapsed_s`` (the batch's wall time shared out evenly)."""
+    from flexbase_env.maneuver import load_random_config
+    from flexbase_env.rollout import rollout_batch
+
+    for s in specs:
+        if s.supervisor_config.get("type") not in BATCHED_TYPES:
+            raise ValueError(f"simulate_batch: supervisor type must be one of {BATCHED_TYPES}, "
+                             f"got {s.supervisor_config.get('type')!r} ({s.describe()})")
+    t0 = time.perf_counter()
+    recs = rollout_batch([supervisor_for(s) for s in specs], len(specs),
+                         maneuver=[s.maneuver for s in specs], law=[s.law for s in specs],
+                         weighting=[s.weighting for s in specs],
+                         config=[s.env_config for s in specs],
+                         model=[s.model_config for s in specs],
+                         random_maneuver=load_random_config())
+    each = (time.perf_counter() - t0) / max(1, len(specs))
+    return [_result(s, r, each) for s, r in zip(specs, recs)]
+
+
+def execute_batch(specs: list[RunSpec], runs_dir: str | Path) -> list[dict[str, Any]]:
+    """:func:`simulate_batch` and store each result atomically under ``runs_dir``."""
+    results = simulate_batch(specs)
+    for spec, result in zip(specs, results):
+        write_json_atomic(result_path(runs_dir, spec.key), result)
+    return results
 
 
 def execute(spec: RunSpec, runs_dir: str | Path) -> dict[str, Any]:

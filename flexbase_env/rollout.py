@@ -51,7 +51,7 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
     ``(num_envs, OBS_DIM)``; :class:`~supervisors.base.Supervisor` subclasses do), or a list of
     ``num_envs`` supervisors (each called on the rows of the envs it drives, so that e.g. one
     batch holds several fixed γ). ``seed``: env i is reset with ``seed + i`` (random
-    maneuvers). Envs whose episode ended are no longer recorded; the batch runs until the
+    maneuvers). An env whose episode ended is no longer stepped; the batch runs until the
     longest episode ends.
     """
     from .vector import FlexBaseVectorEnv
@@ -66,7 +66,7 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
         groups = {k: (s, np.asarray(rows)) for k, (s, rows) in groups.items()}
     else:
         groups = {id(supervisor): (supervisor, np.arange(num_envs))}
-    envs = FlexBaseVectorEnv(num_envs, autoreset_mode="NextStep", **env_kwargs)
+    envs = FlexBaseVectorEnv(num_envs, autoreset_mode="Disabled", **env_kwargs)
     try:
         obs, _ = envs.reset(seed=seed)
         for s, _rows in groups.values():
@@ -87,7 +87,7 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
                                           deterministic=deterministic)
                 actions[rows] = np.asarray(a, np.float32).reshape(len(rows), 1)
             start = False
-            obs, _r, term, trunc, info = envs.step(actions)
+            obs, _r, term, trunc, info = envs._step(actions, running)  # ended envs stay
             for k in _RECORD_KEYS:
                 cols[k].append(info[k])
             length += running

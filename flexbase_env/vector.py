@@ -179,6 +179,12 @@ class FlexBaseVectorEnv(VectorEnv):
         return self._obs.copy(), infos
 
     def step(self, actions):
+        return self._step(actions, None)
+
+    def _step(self, actions, mask: np.ndarray | None):
+        """:meth:`step`; with ``mask`` only the envs where it is True advance (the others
+        return reward 0, no episode end and masked-out infos), as
+        :func:`flexbase_env.rollout.rollout_batch` uses it for episodes of different lengths."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
         n = self.num_envs
@@ -187,11 +193,14 @@ class FlexBaseVectorEnv(VectorEnv):
             raise ValueError(f"actions: expected shape ({n}, 1) (one weight γ per env), "
                              f"got {np.shape(actions)}")
         mode = self.autoreset_mode
-        if mode == AutoresetMode.DISABLED and self._done.any():
+        chosen = np.ones(n, bool) if mask is None else np.asarray(mask, bool).reshape(n)
+        if mode == AutoresetMode.DISABLED and (self._done & chosen).any():
             raise RuntimeError("autoreset_mode='Disabled': reset the envs that ended (indices "
-                               f"{np.flatnonzero(self._done).tolist()}) with options['reset_mask']")
-        resetting = self._done & (mode == AutoresetMode.NEXT_STEP)
-        active = ~resetting  # NextStep: the envs that ended last step reset, ignoring the action
+                               f"{np.flatnonzero(self._done & chosen).tolist()}) with "
+                               "options['reset_mask']")
+        resetting = self._done & chosen & (mode == AutoresetMode.NEXT_STEP)
+        # NextStep: the envs that ended last step reset, ignoring the action
+        active = chosen & ~resetting
         gamma = a.reshape(n)
         bad = ~np.isfinite(gamma) & active
         if bad.any():
@@ -246,7 +255,7 @@ class FlexBaseVectorEnv(VectorEnv):
             infos = self._masked(step_info, active)
             for i in np.flatnonzero(resetting):
                 self._reset_env(int(i), None, None, infos)
-        self._done = ended
+        self._done = np.where(chosen, ended, self._done)
         if self.render_mode is not None and active[0]:
             env0 = self.envs[0]
             env0._k = int(self._k[0])

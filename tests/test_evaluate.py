@@ -37,13 +37,18 @@ def tiny_specs():
 def spy(monkeypatch):
     """Count the runs actually simulated (in-process grid)."""
     calls = []
-    real = R.execute
+    real, real_batch = R.execute, R.execute_batch
 
     def counting(spec, runs_dir):
         calls.append(spec.key)
         return real(spec, runs_dir)
 
+    def counting_batch(specs, runs_dir):  # fixed-γ and fuzzy runs, on the batched kernel
+        calls.extend(s.key for s in specs)
+        return real_batch(specs, runs_dir)
+
     monkeypatch.setattr(R, "execute", counting)
+    monkeypatch.setattr(R, "execute_batch", counting_batch)
     return calls
 
 

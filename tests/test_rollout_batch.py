@@ -45,3 +45,22 @@ def test_per_env_fixed_gammas_with_unstable_runs():
         _same(rec, rollout(gym.make("FlexBase-v0", maneuver="T"), FixedGamma(g)))
     with pytest.raises(ValueError, match="supervisor"):
         rollout_batch(sups[:2], 4)
+
+
+def test_harness_batch_equals_one_by_one():
+    """evaluate.run.simulate_batch (what run_grid uses for fixed-γ and fuzzy runs) stores the
+    same results as simulate of each spec."""
+    from evaluate import grid as G
+    from evaluate import run as R
+
+    specs, _ = G.build_grid(["fixed_1e-2", "fuzzy_case2", "fixed_1"], ["T", "Y"], ["rw_de", "gpm"],
+                            ["W1", "W3"], {})
+    batch = R.simulate_batch(specs)
+    for spec, got in zip(specs, batch):
+        want = R.simulate(spec)
+        assert got["key"] == want["key"]
+        np.testing.assert_equal(got["metrics"], want["metrics"])
+        np.testing.assert_equal(got["history"], want["history"])
+    with pytest.raises(ValueError, match="supervisor type"):
+        R.simulate_batch([s for s in G.build_grid(["ppo"], ["T"], ["rw_de"], ["W1"], {})[0]
+                          if s.supervisor == "ppo"])
