@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 TRAIN_CONFIG ?= configs/train/ppo.yaml
 TRAIN_OUT ?= runs/ppo_rw_de_W1
 
-.PHONY: run test bench study train clean
+.PHONY: run test bench study reproduce train clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,9 @@ study: $(STAMP)
 
 train: $(STAMP)
 	$(VENV)/bin/flexbase-train --config $(TRAIN_CONFIG) --out $(TRAIN_OUT)
+
+reproduce: $(STAMP)
+	$(VENV)/bin/flexbase reproduce
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -6,6 +6,7 @@ fixed-weight study). ``python -m evaluate`` is the same program.
     flexbase evaluate --supervisors ppo runs/my_ppo fuzzy_case2     # a trained run directory
     flexbase evaluate --supervisors ppo fixed_0.1 fuzzy_case1 --goal ppo   # + the goal check
     flexbase study                                     # results/study/
+    flexbase reproduce                                 # results/reproduce/ (docs/REPRODUCTION.md)
 
 Without a command, ``evaluate`` is run (``flexbase`` alone = ``flexbase evaluate``).
 """
@@ -39,7 +40,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="flexbase", description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", metavar="{evaluate,study}")
+    sub = ap.add_subparsers(dest="command", metavar="{evaluate,study,reproduce}")
     ev = sub.add_parser("evaluate", help="compare supervisors on maneuvers × laws × weightings",
                         description="Run the evaluation grid (the baseline of every maneuver is "
                                     "always included) and write the metrics table (CSV, Markdown), "
@@ -60,6 +61,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(st)
     st.add_argument("--metric", default="Ef_integral_norm",
                     help="figure printed in the γ tables (default Ef_integral_norm)")
+    rp = sub.add_parser("reproduce", help="the thesis' studies per profile, claim by claim",
+                        description="Run the studies of §6-§7 for named profiles of "
+                                    "configs/profiles/ plus a robustness scan over seeded poses; "
+                                    "write results/reproduce/findings.md.")
+    rp.add_argument("--out", default="results/reproduce", help="output directory")
+    rp.add_argument("--profiles", nargs="+", metavar="NAME", help="profiles (default: defaults "
+                    "thesis thesis_coupled thesis_fit)")
+    rp.add_argument("--scan-profiles", nargs="*", metavar="NAME",
+                    help="profiles that get the robustness scan (default: defaults thesis)")
+    rp.add_argument("--poses", type=int, default=30, help="poses of the robustness scan (default 30)")
+    rp.add_argument("--pose-seed", type=int, default=2026, help="seed of the pose draw")
+    rp.add_argument("--jobs", type=int, help="worker processes (default: all cores)")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rp.add_argument("--rerun", action="store_true", help="recompute runs whose results exist")
     return ap
 
 
@@ -103,7 +118,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     print(rep["markdown"])
     if rep["aggregate_markdown"]:
-        print("\nRandom maneuvers (mean of the normalised figures; unstable runs counted):")
+        print("\nRandom maneuvers (means over the completed runs; unstable runs excluded, "
+              "see 'stable on'):")
         print(rep["aggregate_markdown"])
     p = rep["paths"]
     print(f"\n{len(specs)} runs: {grid.executed} simulated, {grid.reused} reused from {out / 'runs'}, "
@@ -156,15 +172,30 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import DEFAULT_PROFILES, DEFAULT_SCAN_PROFILES, reproduce
+
+    if args.poses < 0:
+        raise ConfigError(f"--poses: must be an integer >= 0, got {args.poses}")
+    res = reproduce(args.out, tuple(args.profiles or DEFAULT_PROFILES),
+                    tuple(DEFAULT_SCAN_PROFILES if args.scan_profiles is None else args.scan_profiles),
+                    n_poses=args.poses, pose_seed=args.pose_seed, jobs=args.jobs,
+                    progress=not args.no_progress, rerun=args.rerun)
+    print(res["markdown"])
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] not in ("evaluate", "study", "-h", "--help"):
+    if not argv or argv[0] not in ("evaluate", "study", "reproduce", "-h", "--help"):
         argv = ["evaluate", *argv]  # the main job is the default command
     args = ap.parse_args(argv)
     try:
         if args.command == "evaluate":
             return cmd_evaluate(args)
+        if args.command == "reproduce":
+            return cmd_reproduce(args)
         return cmd_study(args)
     except ConfigError as exc:
         print(f"flexbase {args.command}: configuration error: {exc}", file=sys.stderr)
