@@ -78,9 +78,19 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    from flexbase_env.maneuver import resolve_maneuvers
+def check_writable(out: Path) -> None:
+    """``--out`` (and its ``runs/``) can be created and written: checked before any run."""
+    import tempfile
 
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
     from supervisors.registry import supervisor_name
 
     from .config import load_evaluate_config
@@ -93,16 +103,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                                out=args.out, random_seed=args.seed,
                                plots=False if args.no_plots else None,
                                progress=False if args.no_progress else None)
-    specs, skipped = build_grid(cfg.supervisors, cfg.maneuvers, cfg.laws, cfg.weightings, cfg.env,
-                                cfg.random_seed, warn=_warn)
     out = Path(cfg.out)
+    check_writable(out)
+    specs, skipped = build_grid(cfg.supervisors, cfg.maneuvers, cfg.laws, cfg.weightings, cfg.env,
+                                cfg.random_seed, warn=_warn, progress=cfg.progress)
     t0 = time.perf_counter()
     grid = run_grid(specs, out, jobs=cfg.jobs, progress=cfg.progress, rerun=args.rerun)
     resolved = {
         "supervisors": {s.supervisor: {"config": s.supervisor_config, "files": s.supervisor_files}
                         for s in specs if not s.is_baseline},
         "skipped_supervisors": skipped,
-        "maneuvers": [to_dict(m) for m in resolve_maneuvers(cfg.maneuvers, cfg.random_seed)],
+        "maneuvers": [to_dict(m) for m in dict.fromkeys(s.maneuver for s in specs)],
         "maneuver_specs": list(cfg.maneuvers),
         "laws": list(cfg.laws),
         "weightings": list(cfg.weightings),
@@ -114,7 +125,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         "out": str(out),
         "runs": len(specs),
     }
-    rep = write_report(grid.ok, out, resolved, plots=cfg.plots)
+    rep = write_report(grid.ok, out, resolved, plots=cfg.plots,
+                       also_written=[out / "goal.md"] if args.goal else ())
     wall = time.perf_counter() - t0
     print(rep["markdown"])
     if rep["aggregate_markdown"]:

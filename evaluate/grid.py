@@ -14,6 +14,7 @@ Maneuvers: ``"T"``, ``"Y"``, ``"random:N"`` (N seeded random maneuvers,
 
 from __future__ import annotations
 
+import sys
 import warnings
 from typing import Any, Callable, Mapping, Sequence
 
@@ -27,17 +28,30 @@ from .supervisor_spec import BASELINE, ResolvedSupervisor, SupervisorUnavailable
 def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Sequence[str] = ("rw_de",),
                weightings: Sequence[str] = ("W1",), env: Mapping[str, Any] | None = None,
                seed: int = EVALUATION_SEED, warn: Callable[[str], None] | None = None,
-               ) -> tuple[list[RunSpec], dict[str, str]]:
+               progress: bool = False) -> tuple[list[RunSpec], dict[str, str]]:
     """Run specs of the grid, in order maneuver → (baseline, law → weighting → supervisor),
     and ``{supervisor: reason}`` of the supervisors skipped as unavailable (a PPO policy not
-    trained yet; ``warn`` is called with a message, default :func:`warnings.warn`)."""
+    trained yet; ``warn`` is called with a message, default :func:`warnings.warn`).
+    ``progress``: progress bars on stderr while ``random:N`` is drawn and the specs are built
+    (``random:100000`` takes about a minute)."""
     for law in laws:
         if law not in LAWS:
             raise ConfigError(f"laws: must be among {list(LAWS)}, got {law!r}")
     for w in weightings:
         if w not in WEIGHTINGS:
             raise ConfigError(f"weightings: must be among {list(WEIGHTINGS)}, got {w!r}")
-    mans = resolve_maneuvers(maneuvers, seed)
+    from tqdm.auto import tqdm
+
+    n_random = sum(int(m.split(":", 1)[1]) for m in maneuvers
+                   if isinstance(m, str) and m.startswith("random:") and m[7:].isdigit())
+    with tqdm(total=n_random, desc="maneuvers", unit="maneuver", file=sys.stderr,
+              disable=not progress or n_random == 0, dynamic_ncols=True) as bar:
+        done = [0]
+
+        def tick(k: int) -> None:  # k: draws so far of the current random:N
+            bar.update(k - done[0] if k >= done[0] else k)
+            done[0] = k
+        mans = resolve_maneuvers(maneuvers, seed, progress=tick)
     sups: list[ResolvedSupervisor] = []
     skipped: dict[str, str] = {}
     for spec in dict.fromkeys(supervisors):  # ordered, de-duplicated
@@ -56,7 +70,8 @@ def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Seque
         sups.append(sup)
     law_list = [law for law in dict.fromkeys(laws) if law != BASELINE]
     specs: list[RunSpec] = []
-    for m in mans:
+    for m in tqdm(mans, desc="run specs", unit="maneuver", file=sys.stderr, dynamic_ncols=True,
+                  disable=not progress or len(mans) < 100):
         specs.append(resolve_spec(BASELINE, m, BASELINE, "W1", env))
         for law in law_list:
             for w in dict.fromkeys(weightings):

@@ -30,10 +30,29 @@ class GridResult:
         return [r for r in self.results if r is not None]
 
 
-def _init_worker() -> None:
+#: how often a worker checks that its parent is still alive (s)
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Daemon thread of a worker: exit as soon as the parent is gone (reparented), so a SIGKILL
+    of ``flexbase evaluate`` leaves no idle workers (nor, once they are gone, the resource
+    tracker, which exits when its last client does)."""
+    while True:
+        time.sleep(PARENT_POLL_S)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _init_worker(parent: int | None = None) -> None:
     # 2 shared cores: keep BLAS/torch single-threaded inside each worker process.
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    if parent is not None:
+        import threading
+
+        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
+                         name="exit-with-parent").start()
     import flexbase_env  # noqa: F401  (import + load the cached numba kernels once)
 
 
@@ -69,6 +88,14 @@ def _chunks(indices: list[int], parts: int) -> list[list[int]]:
     return [c for c in (indices[k::n] for k in range(n)) if c]
 
 
+def matches(result: dict[str, Any], spec: RunSpec) -> bool:
+    """True if a stored result is the run ``spec`` asks for: same stored spec (which holds the
+    result version) and key, with metrics and histories (the cache does not trust file names)."""
+    return (result.get("key") == spec.key and result.get("spec") == spec.as_dict()
+            and isinstance(result.get("metrics"), dict) and bool(result["metrics"])
+            and isinstance(result.get("history"), dict))
+
+
 def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = None,
              progress: bool = True, rerun: bool = False) -> GridResult:
     """Run ``specs`` (from :func:`evaluate.grid.build_grid` / :func:`evaluate.spec.resolve_spec`),
@@ -91,6 +118,8 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
             continue
         seen[s.key] = i
         r = None if rerun else load_result(result_path(runs_dir, s.key))
+        if r is not None and not matches(r, s):
+            r = None  # another run's file, a hollow one or another result version: recompute
         if r is not None:
             results[i] = r
         else:
@@ -140,7 +169,7 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
             # spawn: fresh interpreters (no fork of a parent that may hold torch/OpenMP threads)
             ctx = mp.get_context("spawn")
             with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx,
-                                     initializer=_init_worker) as pool:
+                                     initializer=_init_worker, initargs=(os.getpid(),)) as pool:
                 futs = {pool.submit(_execute_chunk, [specs[i] for i in c], str(runs_dir)): c
                         for c in chunks}
                 futs.update({pool.submit(_pool_execute, specs[i], str(runs_dir)): i

@@ -247,11 +247,31 @@ def write_config(path: str | Path, config: Mapping[str, Any]) -> Path:
                                     "every maneuver with its numbers)", flow=None)
 
 
+#: what a report writes under ``out_dir`` (besides ``plots/*.png``); ``goal.md`` is the CLI's
+REPORT_FILES = ("metrics.csv", "metrics.md", "random_aggregate.csv", "random_aggregate.md",
+                "config.yaml", "goal.md")
+
+
+def remove_stale(out_dir: Path, written: Sequence[Path]) -> None:
+    """Delete the report products of an earlier run into the same folder that this one did not
+    write (plots of maneuvers no longer in the grid, an aggregate without a random set, ...):
+    the folder shows only this run's products. ``runs/`` (the cache) is left alone."""
+    keep = {Path(p).resolve() for p in written}
+    stale = [out_dir / n for n in REPORT_FILES]
+    if (out_dir / "plots").is_dir():
+        stale += list((out_dir / "plots").glob("*.png"))
+    for p in stale:
+        if p.is_file() and p.resolve() not in keep:
+            p.unlink()
+
+
 def write_report(results: Sequence[Mapping[str, Any]], out_dir: str | Path,
-                 config: Mapping[str, Any] | None = None, plots: bool = True) -> dict[str, Any]:
+                 config: Mapping[str, Any] | None = None, plots: bool = True,
+                 also_written: Sequence[Path] = ()) -> dict[str, Any]:
     """Write ``metrics.csv``, ``metrics.md``, for a random set ``random_aggregate.csv/.md``,
-    ``plots/*.png`` and ``config.yaml`` under ``out_dir``. Returns the rows, the aggregate, the
-    Markdown text and the paths."""
+    ``plots/*.png`` and ``config.yaml`` under ``out_dir``, and delete what an earlier report
+    there wrote but this one did not (:func:`remove_stale`; ``also_written``: other products of
+    this run to keep). Returns the rows, the aggregate, the Markdown text and the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = metric_rows(results)
@@ -279,5 +299,7 @@ def write_report(results: Sequence[Mapping[str, Any]], out_dir: str | Path,
     paths["plots"] = plot_results(results, out_dir / "plots") if plots else []
     if config is not None:
         paths["config"] = write_config(out_dir / "config.yaml", config)
+    written = [p for k, p in paths.items() if k != "plots"] + list(paths["plots"])
+    remove_stale(out_dir, written + list(also_written))
     return {"rows": rows, "aggregate": agg, "markdown": md, "aggregate_markdown": amd,
             "paths": paths}

@@ -102,19 +102,26 @@ def initial_ee_position(model_config=None) -> np.ndarray:
 
 
 def random_maneuvers(n: int, seed: int, cfg: RandomManeuverConfig | Mapping | None = None,
-                     model_config=None) -> list[ManeuverConfig]:
+                     model_config=None, progress=None) -> list[ManeuverConfig]:
     """The first ``n`` draws of :func:`random_maneuver` from ``numpy.random.default_rng(seed)``:
     the maneuvers an env made with ``maneuver="random"`` plays at its first ``n`` resets after
     ``reset(seed=seed)`` (Gymnasium seeds ``np_random`` the same way). All are named ``"random"``;
-    callers rename them."""
+    callers rename them. ``progress(k)`` (optional) is called with the number drawn so far,
+    every 100 draws and at the end."""
     rng = np.random.default_rng(seed)
     x0 = initial_ee_position(model_config)
     rcfg = load_random_config(cfg)
-    return [random_maneuver(rng, x0, rcfg) for _ in range(n)]
+    out = []
+    for i in range(n):
+        out.append(random_maneuver(rng, x0, rcfg))
+        if progress is not None and ((i + 1) % 100 == 0 or i + 1 == n):
+            progress(i + 1)
+    return out
 
 
 def random_set(n: int, seed: int = EVALUATION_SEED,
-               cfg: RandomManeuverConfig | Mapping | None = None) -> list[ManeuverConfig]:
+               cfg: RandomManeuverConfig | Mapping | None = None,
+               progress=None) -> list[ManeuverConfig]:
     """``random:N``: the ``n`` maneuvers of :func:`random_maneuvers` (stream
     ``default_rng(seed)``) named ``random_01`` … (the first k of ``random:N`` are those of
     ``random:k``)."""
@@ -122,7 +129,7 @@ def random_set(n: int, seed: int = EVALUATION_SEED,
         raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {n!r}")
     width = max(2, len(str(n)))
     return [dataclasses.replace(m, name=f"{RANDOM_PREFIX}{i + 1:0{width}d}")
-            for i, m in enumerate(random_maneuvers(int(n), seed, cfg))]
+            for i, m in enumerate(random_maneuvers(int(n), seed, cfg, progress=progress))]
 
 
 def parse_random_spec(spec: str) -> int:
@@ -138,14 +145,15 @@ def parse_random_spec(spec: str) -> int:
 
 def resolve_maneuvers(specs: Iterable[Any], seed: int = EVALUATION_SEED,
                       random_cfg: RandomManeuverConfig | Mapping | None = None,
-                      ) -> list[ManeuverConfig]:
+                      progress=None) -> list[ManeuverConfig]:
     """Concrete maneuvers from ``"T"``, ``"Y"``, ``"random:N"`` (:func:`random_set` with
     ``seed``), mappings or ManeuverConfigs; duplicate names are rejected. Shared by the
-    evaluation grid and the training's validation set."""
+    evaluation grid and the training's validation set. ``progress(k)`` (optional) is called
+    while a ``random:N`` is drawn, k the draws so far of that spec."""
     out: list[ManeuverConfig] = []
     for s in specs:
         if isinstance(s, str) and s.startswith("random:"):
-            out.extend(random_set(parse_random_spec(s), seed, random_cfg))
+            out.extend(random_set(parse_random_spec(s), seed, random_cfg, progress))
         elif isinstance(s, (ManeuverConfig, Mapping)) or (isinstance(s, str) and s in NAMED):
             out.append(resolve_maneuver(s))
         else:
