@@ -30,14 +30,20 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def spy(monkeypatch):
+    """The supervisors of the runs actually simulated (one by one or in a batch)."""
     calls = []
-    real = R.execute
+    real, real_batch = R.execute, R.execute_batch
 
     def counting(spec, runs_dir):
         calls.append(spec.supervisor)
         return real(spec, runs_dir)
 
+    def counting_batch(specs, runs_dir):
+        calls.extend(s.supervisor for s in specs)
+        return real_batch(specs, runs_dir)
+
     monkeypatch.setattr(R, "execute", counting)
+    monkeypatch.setattr(R, "execute_batch", counting_batch)
     return calls
 
 
