@@ -156,7 +156,7 @@ def redundancy_law(prm, q, qd, M, h, xdd, gamma, law_id, w_id, out):
                 for j in range(3):
                     F0 -= 0.5 * G[0, j] * thetad[j]
                     F1 -= 0.5 * G[1, j] * thetad[j]
-            if beuc > prm[P_B_RTOL] * np.sqrt(mpt2):
+            if beuc > prm[P_B_RTOL] * np.sqrt(mpt2) and bb > 0.0:  # bb > 0 guards the division
                 u -= (1.0 - gamma) * (C0 * F0 + C1 * F1) / bb
     out[L_U] = u
     for i in range(3):

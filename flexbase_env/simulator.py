@@ -211,7 +211,7 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
             peak = max(peak, abs(x[N + 2 + i]))
         if st != OK:
             break
-    diag[D_TAUSQ] = tausq / j
+    diag[D_TAUSQ] = tausq / max(j, 1)
     diag[D_THD_PEAK] = peak
     return st
 

@@ -166,6 +166,27 @@ def test_env_singular_state_mid_episode_terminates():
     assert np.all(np.isfinite(obs)) and np.isfinite(r)
 
 
+def test_kernel_divisions_guarded_on_degenerate_parameters():
+    """Parameter vectors the configs never build (a zero modal metric, so BᵀM⁻¹B = 0 while
+    ‖B‖ > 0; zero control periods per step) give a status, not a ZeroDivisionError."""
+    from flexbase_env.maneuver import named_maneuver
+    from flexbase_env.params import P_NCTRL, P_WM, P_WMETRIC
+
+    model = FlexBaseModel(payload_mass=1133.98)
+    prm = simulator.episode_params(model, named_maneuver("T"), load_env_config(law="rw_de"))
+    x0 = np.concatenate([model.reference_configuration, np.zeros(5)])
+    bad = prm.copy()
+    bad[P_WMETRIC] = 1.0
+    bad[P_WM:P_WM + 4] = 0.0
+    x, diag = x0.copy(), np.zeros(simulator.N_DIAG)
+    assert simulator.step(bad, x, 0, 0.5, np.inf, 1e-3, diag) == simulator.OK
+    assert np.all(np.isfinite(x))
+    bad = prm.copy()
+    bad[P_NCTRL] = 0.0
+    x, diag = x0.copy(), np.zeros(simulator.N_DIAG)
+    assert simulator.step(bad, x, 0, 0.5, np.inf, 1e-3, diag) == simulator.OK
+
+
 def test_base_acceleration_guards_a_singular_base_mass_matrix():
     prm = FlexBaseModel().prm
     M = np.zeros((5, 5))
