@@ -28,15 +28,19 @@ import numpy as np
 from bench_env import _Timed
 
 
-def _vector_rate(envs, action, steps: int) -> float:
+def _vector_rate(envs, action, steps: int, min_s: float = 0.0) -> float:
+    """env steps/s of ``steps`` vector steps, continued until ``min_s`` seconds have passed."""
     t0 = time.perf_counter()
-    for _ in range(steps):
+    done = 0
+    while done < steps or time.perf_counter() - t0 < min_s:
         envs.step(action)
-    return steps * envs.num_envs / (time.perf_counter() - t0)
+        done += 1
+    return done * envs.num_envs / (time.perf_counter() - t0)
 
 
-def step_rates(sizes, repeats: int, env_steps: int) -> dict:
-    """steps/s per (name, N); every case is warmed up, then timed ``repeats`` times."""
+def step_rates(sizes, repeats: int, env_steps: int, min_s: float) -> dict:
+    """steps/s per (name, N); every case is warmed up, then timed ``repeats`` times (vector
+    envs: at least 5 steps and ``min_s`` seconds; the single env: ``env_steps`` steps)."""
     import gymnasium as gym
 
     import flexbase_env  # noqa: F401
@@ -44,7 +48,6 @@ def step_rates(sizes, repeats: int, env_steps: int) -> dict:
     single = _Timed("FlexBase-v0", [0.5], 2000)  # the single env, as bench_env.py times it
     cases = {}
     for n in sizes:
-        vsteps = max(20, env_steps // n)
         fb = gym.make_vec("FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point")
         fbp = gym.make_vec("FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point",
                            parallel=True)
@@ -54,13 +57,13 @@ def step_rates(sizes, repeats: int, env_steps: int) -> dict:
                              ("cartpole", cp, np.ones(n, np.int64))):
             e.reset(seed=0)
             _vector_rate(e, act, 5)  # compilation, baseline runs
-            cases[(name, n)] = (e, act, vsteps)
+            cases[(name, n)] = e, act
     rates: dict = {key: [] for key in cases}
     rates[("single", 1)] = []
     for _ in range(repeats):
-        rates[("single", 1)].append(single.loop(env_steps // 4))
-        for key, (e, act, vsteps) in cases.items():
-            rates[key].append(_vector_rate(e, act, vsteps))
+        rates[("single", 1)].append(single.loop(env_steps))
+        for key, (e, act) in cases.items():
+            rates[key].append(_vector_rate(e, act, 5, min_s))
     return rates, cases
 
 
@@ -121,8 +124,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--env-steps", type=int, default=100_000,
-                    help="env steps per timed repeat (vector steps = env_steps / N, at least 20)")
+    ap.add_argument("--env-steps", type=int, default=20_000,
+                    help="steps per timed repeat of the single env")
+    ap.add_argument("--min-seconds", type=float, default=0.5,
+                    help="each timed repeat runs at least this long")
     ap.add_argument("--no-ppo", action="store_true")
     ap.add_argument("--ppo-timesteps", type=int, default=8192)
     args = ap.parse_args(argv)
@@ -133,10 +138,10 @@ def main(argv=None) -> None:
     print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
           f"gymnasium {gym.__version__}; {platform.machine()}, {os.cpu_count()} CPUs visible, "
           f"numba threads {numba.get_num_threads()}; load average {os.getloadavg()[0]:.2f}")
-    rates, cases = step_rates(args.sizes, args.repeats, args.env_steps)
+    rates, cases = step_rates(args.sizes, args.repeats, args.env_steps, args.min_seconds)
     single = rates[("single", 1)]
     print(f"\nsteps/s (best, median of {args.repeats}); single FlexBase-v0 via gymnasium.make: "
-          f"{fmt(single)}")
+          f"{fmt(single)}", flush=True)
     print(f"{'N':>5} | {'FlexBase vector':>25} | {'FlexBase vector parallel':>25} | "
           f"{'CartPole vector':>25} | {'x single':>8} | {'/ CartPole':>10}")
     for n in args.sizes:
@@ -145,7 +150,7 @@ def main(argv=None) -> None:
         print(f"{n:>5} | {fmt(fb)} | {fmt(fbp)} | {fmt(cp)} | {best / max(single):>8.2f} | "
               f"{best / max(cp):>10.3f}")
     n_k = 256 if 256 in args.sizes else args.sizes[-1]
-    kern, whole = kernel_share(cases[("flexbase", n_k)][0], max(20, args.env_steps // n_k))
+    kern, whole = kernel_share(cases[("flexbase", n_k)][0], max(20, 5 * args.env_steps // n_k))
     print(f"\nN = {n_k}: {whole:.2f} µs per env-step in step(), of which {kern:.2f} µs in the "
           f"compiled kernel advance_batch ({100 * kern / whole:.0f} %)")
     if args.no_ppo:

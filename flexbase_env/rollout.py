@@ -69,9 +69,12 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
     envs = FlexBaseVectorEnv(num_envs, autoreset_mode="Disabled", **env_kwargs)
     try:
         obs, _ = envs.reset(seed=seed)
-        for s, _rows in groups.values():
+        for s, rows in groups.values():
             if hasattr(s, "reset"):
                 s.reset()
+            if hasattr(s, "check_env"):  # as rollout: a policy warns on a law it was not trained on
+                for i in rows:
+                    s.check_env(envs.envs[i])
         meta = [(e.config.dt, e.maneuver.T_m) for e in envs.envs]  # before any autoreset
         cols: dict[str, list] = {k: [] for k in _RECORD_KEYS}
         running = np.ones(num_envs, bool)

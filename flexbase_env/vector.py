@@ -140,8 +140,9 @@ class FlexBaseVectorEnv(VectorEnv):
         """The info arrays with entries outside ``mask`` zeroed (None for objects) and the
         ``_key`` masks, as ``VectorEnv._add_info`` builds them."""
         out = {}
+        full = bool(mask.all())
         for key, a in arrays.items():
-            if not mask.all():
+            if not full:
                 a = a.copy()
                 a[~mask] = None if a.dtype == object else 0
             out[key], out["_" + key] = a, mask.copy()
