@@ -12,7 +12,7 @@ Prints, measured in one run on this machine:
 2. steps per second of the raw compiled kernel, :func:`flexbase_env.simulator.run_episode`
    (whole episodes at fixed γ, no Python per step);
 3. the wall time of the full fixed-weight study (baseline + 4 laws × 10 γ × 3 W × 2 maneuvers),
-   ``evaluate.study.run_study(out_dir=None, jobs=None)``, in a fresh interpreter so that start-up
+   ``flexbase.evaluate.study.run_study(out_dir=None, jobs=None)``, in a fresh interpreter so that start-up
    and the loading of numba's cache are counted ("study: not available" if it is not importable).
 """
 
@@ -96,7 +96,7 @@ STUDY_CODE = r"""
 import sys, time
 t0 = time.perf_counter()
 try:
-    from evaluate.study import run_study
+    from flexbase.evaluate.study import run_study
 except ImportError as exc:
     print("IMPORT-ERROR", exc)
     sys.exit(3)

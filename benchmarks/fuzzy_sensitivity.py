@@ -11,7 +11,7 @@ import gymnasium as gym
 import flexbase_env  # noqa: F401
 from flexbase_env.metrics import episode_metrics
 from flexbase_env.rollout import rollout
-from supervisors import FixedGamma, make_supervisor
+from flexbase.supervisors import FixedGamma, make_supervisor
 
 LIMITS = (145, 135, 90, 45)
 

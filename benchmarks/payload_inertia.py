@@ -15,7 +15,7 @@ import flexbase_env  # noqa: F401
 from flexbase_env.maneuver import named_maneuver
 from flexbase_env.metrics import episode_metrics
 from flexbase_env.rollout import rollout
-from supervisors import FixedGamma
+from flexbase.supervisors import FixedGamma
 
 for name in ("T", "Y"):
     for cube in (False, True):

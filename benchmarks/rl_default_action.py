@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 import flexbase_env  # noqa: F401
-from train import SAFE_GAMMA_CENTER, LogGammaAction
+from flexbase.train import SAFE_GAMMA_CENTER, LogGammaAction
 
 VARIANTS = {  # name: (action map, baseline_subtract, VecNormalize(norm_reward))
     "raw": ("raw", False, False),

@@ -1,6 +1,6 @@
 """Table VI as evidence about the unknown initial pose (issue 6 §5).
 
-For each seeded feasible pose of the robustness scan (``evaluate.reproduce.scan_poses``, same
+For each seeded feasible pose of the robustness scan (``flexbase.evaluate.reproduce.scan_poses``, same
 seed and ranges) run the 32 fuzzy points of Table VI's grid on trajectory Y (RW-DE; Table V's
 4 cases × 145/135/90/45 °/s × W1, W3) and count the points whose normalised e, CE and peak
 joint speed lie inside Table VI's ranges (e 0.65–0.97, CE 1.4–3.4, peak 0.29–0.99). Runs go
@@ -19,8 +19,8 @@ import json
 import time
 from pathlib import Path
 
-from evaluate.pool import run_grid
-from evaluate.reproduce import (FUZZY_CASES, FUZZY_LIMITS, TABLE6, SpecSet, _index, _rows_for,
+from flexbase.evaluate.pool import run_grid
+from flexbase.evaluate.reproduce import (FUZZY_CASES, FUZZY_LIMITS, TABLE6, SpecSet, _index, _rows_for,
                                 _strip_pose, load_profile, scan_poses, table6_points)
 
 

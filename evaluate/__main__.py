@@ -1,4 +1,4 @@
-"""``python -m evaluate`` = the ``flexbase`` console script."""
+"""``python -m flexbase.evaluate`` = the ``flexbase`` console script."""
 
 import sys
 

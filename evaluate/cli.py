@@ -1,5 +1,5 @@
 """Command line: ``flexbase evaluate`` (the comparison grid) and ``flexbase study`` (the
-fixed-weight study). ``python -m evaluate`` is the same program.
+fixed-weight study). ``python -m flexbase.evaluate`` is the same program.
 
     flexbase evaluate                                  # configs/evaluate/default.yaml
     flexbase evaluate --maneuvers T Y random:20 --supervisors fixed_1e-2 fuzzy_case1 ppo
@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "files or trained run directories")
     ev.add_argument("--goal", metavar="NAME",
                     help="also report the goal check of this supervisor against every other "
-                         "one (evaluate.goal), written to goal.md")
+                         "one (flexbase.evaluate.goal), written to goal.md")
     ev.add_argument("--seed", type=int, help="seed of random:N (default 2026)")
     ev.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     _add_common(ev)
@@ -91,7 +91,7 @@ def check_writable(out: Path) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from supervisors.registry import supervisor_name
+    from flexbase.supervisors.registry import supervisor_name
 
     from .config import load_evaluate_config
     from .grid import build_grid

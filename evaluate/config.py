@@ -24,7 +24,7 @@ from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
 
 
 def _supervisor_specs(path: str, specs: tuple) -> tuple:
-    from supervisors.registry import load_supervisor_config, parse_supervisor_config
+    from flexbase.supervisors.registry import load_supervisor_config, parse_supervisor_config
 
     for i, s in enumerate(specs):
         if not isinstance(s, str) or not s:

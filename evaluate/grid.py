@@ -2,14 +2,14 @@
 
 The baseline (``law="baseline"``, u = 0, γ irrelevant: a fixed γ = 0 is applied) of every
 maneuver is always part of the grid, once per maneuver (the weighting does not enter the baseline
-law; ``W1`` is used), so every row can be normalised by it (see :mod:`evaluate.report`).
+law; ``W1`` is used), so every row can be normalised by it (see :mod:`flexbase.evaluate.report`).
 
 Maneuvers: ``"T"``, ``"Y"``, ``"random:N"`` (N seeded random maneuvers,
 :func:`flexbase_env.maneuver.random_set`), or a mapping with the fields of
 :class:`flexbase_env.config.ManeuverConfig`. Supervisors: specs of
-:mod:`evaluate.supervisor_spec` (names, YAML files, trained run directories). The pieces:
-:mod:`evaluate.spec` (run specs and keys), :mod:`evaluate.store` (JSON results),
-:mod:`evaluate.run` (one run), :mod:`evaluate.pool` (many runs, in parallel, resumable).
+:mod:`flexbase.evaluate.supervisor_spec` (names, YAML files, trained run directories). The pieces:
+:mod:`flexbase.evaluate.spec` (run specs and keys), :mod:`flexbase.evaluate.store` (JSON results),
+:mod:`flexbase.evaluate.run` (one run), :mod:`flexbase.evaluate.pool` (many runs, in parallel, resumable).
 """
 
 from __future__ import annotations

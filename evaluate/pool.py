@@ -66,7 +66,7 @@ MAX_BATCH = 256
 
 def _execute_chunk(specs: Sequence[RunSpec], runs_dir: str) -> list[tuple[Any, Any]]:
     """(result, None) or (None, error) per spec: fixed-γ and fuzzy runs of the chunk together
-    on the batched kernel (:func:`evaluate.run.execute_batch`); if the batch fails, each run
+    on the batched kernel (:func:`flexbase.evaluate.run.execute_batch`); if the batch fails, each run
     alone, so that a failure is recorded against its own run."""
     try:
         return [(r, None) for r in _run.execute_batch(list(specs), runs_dir)]
@@ -98,7 +98,7 @@ def matches(result: dict[str, Any], spec: RunSpec) -> bool:
 
 def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = None,
              progress: bool = True, rerun: bool = False) -> GridResult:
-    """Run ``specs`` (from :func:`evaluate.grid.build_grid` / :func:`evaluate.spec.resolve_spec`),
+    """Run ``specs`` (from :func:`flexbase.evaluate.grid.build_grid` / :func:`flexbase.evaluate.spec.resolve_spec`),
     storing each result in ``<out_dir>/runs/<key>.json``; runs whose file exists are reused
     (``rerun=True`` recomputes them). ``jobs``: worker processes (default ``os.cpu_count()``);
     ``jobs=1`` runs in this process. A failing run is recorded in ``failures`` (its file is not

@@ -35,7 +35,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from configs import CONFIG_DIR
+from flexbase.configs import CONFIG_DIR
 from flexbase_env.config import (ConfigError, ManeuverConfig, ModelConfig, check_env_overrides,
                                  from_dict, read_yaml, to_dict)
 

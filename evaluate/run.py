@@ -1,4 +1,4 @@
-"""One run: simulate a :class:`~evaluate.spec.RunSpec` and store its result.
+"""One run: simulate a :class:`~flexbase.evaluate.spec.RunSpec` and store its result.
 
     gymnasium.make("FlexBase-v0", maneuver=..., law=..., weighting=..., config=<the spec's env
     config>, model=<its model config>) → flexbase_env.rollout.rollout(env, supervisor)
@@ -28,7 +28,7 @@ _SUPERVISOR_CACHE: dict[str, Any] = {}
 
 def supervisor_for(spec: RunSpec):
     """The supervisor of a spec (cached per process by config and file hashes)."""
-    from supervisors import make_supervisor
+    from flexbase.supervisors import make_supervisor
 
     ck = digest(plain([spec.supervisor_config, spec.supervisor_files]))
     sup = _SUPERVISOR_CACHE.get(ck)

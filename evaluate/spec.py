@@ -94,7 +94,7 @@ class RunSpec:
 def resolve_spec(supervisor: str | ResolvedSupervisor, maneuver: Any, law: str = "rw_de",
                  weighting: str = "W1", env: Mapping[str, Any] | None = None) -> RunSpec:
     """The :class:`RunSpec` of one run: ``supervisor`` a spec or a
-    :func:`~evaluate.supervisor_spec.resolve_supervisor` result, ``maneuver`` ``"T"``, ``"Y"``, a
+    :func:`~flexbase.evaluate.supervisor_spec.resolve_supervisor` result, ``maneuver`` ``"T"``, ``"Y"``, a
     mapping or a ManeuverConfig, ``env`` overrides (any env config key but law/weighting). The
     baseline (supervisor or law ``"baseline"``) is keyed with γ = 0 and W1 (the weighting does
     not enter the baseline law)."""

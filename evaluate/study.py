@@ -97,7 +97,7 @@ def study(out_dir: str | Path | None = None, jobs: int | None = None,
           progress: bool = False, rerun: bool = False, write: bool = True,
           ) -> tuple[list[dict], GridResult]:
     """Run the fixed-weight study; return its metric rows (see
-    :func:`evaluate.report.metric_rows`; the baseline row of each maneuver first, normalised
+    :func:`flexbase.evaluate.report.metric_rows`; the baseline row of each maneuver first, normalised
     figures = 1).
 
     ``out_dir=None`` runs in a temporary directory that is removed afterwards: every episode is
@@ -105,7 +105,7 @@ def study(out_dir: str | Path | None = None, jobs: int | None = None,
     ``<out_dir>/runs/`` and reused by the next call (``rerun=True`` recomputes), and
     ``study.csv`` / ``study.md`` are written there (``write=False`` skips them).
     ``jobs``: worker processes (default ``os.cpu_count()``, 1 = in-process). Also returns the
-    :class:`evaluate.pool.GridResult` (runs executed/reused, wall time).
+    :class:`flexbase.evaluate.pool.GridResult` (runs executed/reused, wall time).
     """
     for g in gammas:
         if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g <= 1.0):

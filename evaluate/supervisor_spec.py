@@ -2,7 +2,7 @@
 files it loads (their SHA-256), so that a run's key changes when either does.
 
 A spec is a name of ``configs/supervisors/``, ``fixed_<γ>``, a YAML file or a trained run
-directory (:func:`supervisors.registry.load_supervisor_config`); ``"baseline"`` is the fixed
+directory (:func:`flexbase.supervisors.registry.load_supervisor_config`); ``"baseline"`` is the fixed
 γ = 0 applied in the baseline run (the baseline law ignores γ).
 """
 
@@ -36,8 +36,8 @@ class ResolvedSupervisor:
 
 def loaded_files(config: Mapping[str, Any]) -> list[str]:
     """The files a supervisor of this config loads (for PPO: model, its VecNormalize
-    statistics, the run's config.yaml; :func:`supervisors.registry.ppo_files`)."""
-    from supervisors.registry import parse_supervisor_config, ppo_files
+    statistics, the run's config.yaml; :func:`flexbase.supervisors.registry.ppo_files`)."""
+    from flexbase.supervisors.registry import parse_supervisor_config, ppo_files
 
     cfg = parse_supervisor_config(config)
     if cfg.type != "ppo":
@@ -48,7 +48,7 @@ def loaded_files(config: Mapping[str, Any]) -> list[str]:
 def resolve_supervisor(spec: str) -> ResolvedSupervisor:
     """The :class:`ResolvedSupervisor` of a spec. Raises :class:`SupervisorUnavailable` for a
     PPO policy whose files do not exist, ConfigError for an unknown or invalid spec."""
-    from supervisors.registry import (config_dict, load_supervisor_config, parse_supervisor_config,
+    from flexbase.supervisors.registry import (config_dict, load_supervisor_config, parse_supervisor_config,
                                       supervisor_name)
 
     if spec == BASELINE:

@@ -48,7 +48,7 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
         recs = rollout_batch(FixedGamma(0.1), 3, maneuver=["T", "Y", {...}], law="rw_de")
 
     ``supervisor``: one supervisor acting on the batch of observations (its ``predict`` takes
-    ``(num_envs, OBS_DIM)``; :class:`~supervisors.base.Supervisor` subclasses do), or a list of
+    ``(num_envs, OBS_DIM)``; :class:`~flexbase.supervisors.base.Supervisor` subclasses do), or a list of
     ``num_envs`` supervisors (each called on the rows of the envs it drives, so that e.g. one
     batch holds several fixed γ). ``seed``: env i is reset with ``seed + i`` (random
     maneuvers). An env whose episode ended is no longer stepped; the batch runs until the

@@ -1,7 +1,7 @@
 """The files of a trained PPO run directory, named in one place.
 
-Training writes them (:mod:`train.ppo`), :meth:`PPOSupervisor.from_dir` loads them and the
-evaluation keys its cached runs on exactly the files loaded (:func:`evaluate.spec`)::
+Training writes them (:mod:`flexbase.train.ppo`), :meth:`PPOSupervisor.from_dir` loads them and the
+evaluation keys its cached runs on exactly the files loaded (:func:`flexbase.evaluate.spec`)::
 
     model.zip              final model            vecnormalize.pkl       its VecNormalize statistics
     best_model.zip         best on validation     best_vecnormalize.pkl  the statistics saved with it

@@ -1,6 +1,6 @@
 """Supervisor driven by a trained stable-baselines3 PPO policy.
 
-The policy acts in a ∈ [−1, 1]; γ is obtained through :func:`supervisors.gamma_map.action_to_gamma`
+The policy acts in a ∈ [−1, 1]; γ is obtained through :func:`flexbase.supervisors.gamma_map.action_to_gamma`
 (log scale, γ ∈ [γ_min, 1]) unless another ``gamma_mapping`` is given. Observations are
 normalised with the saved ``VecNormalize`` statistics exactly as ``VecNormalize.normalize_obs``
 does: clip((obs − mean) / sqrt(var + ε), −clip_obs, clip_obs).
@@ -38,7 +38,7 @@ class PPOSupervisor(Supervisor):
             callable a → γ.
         gamma_min: γ_min of the ``"log"`` mapping.
         gamma_center: γ at a = 0 of the ``"log"`` mapping (None: sqrt(γ_min); see
-            :mod:`supervisors.gamma_map`).
+            :mod:`flexbase.supervisors.gamma_map`).
         trained_on: ``(law, weighting)`` of the training env, if known (:meth:`from_dir` reads
             it from ``config.yaml``): running on another one warns (:meth:`check_env`).
     """

@@ -16,7 +16,7 @@ without a file. "baseline" is not a supervisor: it is the ``law="baseline"`` env
 
 A *spec* (:func:`load_supervisor_config`) is a plain name (``configs/supervisors/<name>.yaml``
 or ``fixed_<γ>``), a path to a YAML file holding such a mapping, or a trained run directory
-(:class:`~supervisors.policy_dir.PolicyDir`, loaded as ``{type: ppo, path: <dir>}``).
+(:class:`~flexbase.supervisors.policy_dir.PolicyDir`, loaded as ``{type: ppo, path: <dir>}``).
 
 PPO ``path`` resolution (relative paths): ``policies/...`` → the ``supervisors`` package
 directory (so it works for installed packages); otherwise the current directory, then the
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
 
-from configs import CONFIG_DIR
+from flexbase.configs import CONFIG_DIR
 from flexbase_env.config import ConfigError, from_tagged, read_yaml, setting
 
 from .base import Supervisor

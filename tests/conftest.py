@@ -230,3 +230,19 @@ def random_states(model, rng, n, th_spread=0.6, p_amp=2e-3, pd_amp=2e-2, thd_amp
         qd = np.concatenate([rng.uniform(-pd_amp, pd_amp, 2), rng.uniform(-thd_amp, thd_amp, 3)])
         out.append((q, qd))
     return out
+
+
+_REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _no_bare_top_level_imports():
+    """The repository's folders are installed as ``flexbase.<folder>``: importing one under its
+    bare name (it works from the repository root, the current directory being on sys.path) would
+    load a second copy of it and hide an import that fails for every installed user."""
+    yield
+    import sys
+
+    bare = [name for name in ("evaluate", "train", "supervisors", "configs")
+            if str(getattr(sys.modules.get(name), "__file__", "") or "").startswith(str(_REPO))]
+    assert not bare, f"imported {bare} as top-level modules: import flexbase.<name> instead"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import flexbase_env  # noqa: F401
-from configs import CONFIG_DIR
+from flexbase.configs import CONFIG_DIR
 from flexbase_env.config import (
     ConfigError,
     EnvConfig,
@@ -359,7 +359,7 @@ def test_generated_default_files_are_current(rel):
     """configs/ files that list defaults are generated from the dataclasses (one copy of each
     default): the file on disk is the generated text, and it loads back to the defaults."""
     text = generated_defaults()[rel]
-    assert (Path(CONFIG_DIR) / rel).read_text() == text, f"run `python -m configs` to regenerate {rel}"
+    assert (Path(CONFIG_DIR) / rel).read_text() == text, f"run `python -m flexbase.configs` to regenerate {rel}"
     target = GENERATED_DEFAULTS[rel][0]
     mod, name = target.split(":")
     cls = getattr(__import__(mod, fromlist=[name]), name)

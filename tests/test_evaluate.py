@@ -11,15 +11,15 @@ import json
 import pytest
 import yaml
 
-from evaluate import grid as G
-from evaluate import pool as P
-from evaluate import run as R
-from evaluate import spec as S
-from evaluate import store
-from evaluate.cli import main
-from evaluate.config import load_evaluate_config, validate
-from evaluate.report import write_report
-from evaluate.study import run_study, study
+from flexbase.evaluate import grid as G
+from flexbase.evaluate import pool as P
+from flexbase.evaluate import run as R
+from flexbase.evaluate import spec as S
+from flexbase.evaluate import store
+from flexbase.evaluate.cli import main
+from flexbase.evaluate.config import load_evaluate_config, validate
+from flexbase.evaluate.report import write_report
+from flexbase.evaluate.study import run_study, study
 from flexbase_env.config import ConfigError
 
 #: short episodes: T_m = 3 s, 1·T_m at Δt = 0.02 s → 150 steps
@@ -186,8 +186,7 @@ def test_random_maneuvers_seeded_and_prefix_stable():
 
 
 def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
-    import supervisors.registry as R
-
+    import flexbase.supervisors.registry as R
     real = R.load_supervisor_config
     monkeypatch.setattr(R, "load_supervisor_config", lambda name: (
         {"type": "ppo", "path": str(tmp_path / "no_such_policy")} if name == "ppo_missing"
@@ -278,8 +277,8 @@ def test_cli_evaluate_end_to_end(tmp_path, capsys):
 def test_goal_check_over_harness_rows(tmp_path):
     """The goal check reads the harness rows: per maneuver the candidate against the best
     qualified competitor of each type, recomputed here from the metric rows."""
-    from evaluate.goal import goal_check
-    from evaluate.report import metric_rows
+    from flexbase.evaluate.goal import goal_check
+    from flexbase.evaluate.report import metric_rows
 
     sups = ["fixed_0.5", "fixed_1e-5", "fixed_1.0", "fuzzy_case1"]
     specs, _ = G.build_grid(sups, ["T", "random:2"], env=ENV)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexbase_env.observation import OBS_DIM, PD, THETAD
-from supervisors import CASES, MU_MAX, FuzzySupervisor, membership
+from flexbase.supervisors import CASES, MU_MAX, FuzzySupervisor, membership
 
 
 def mu_by_hand(r: float, b: float, d: float) -> float:

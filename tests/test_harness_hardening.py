@@ -17,12 +17,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-from evaluate import grid as G
-from evaluate import pool as P
-from evaluate import run as R
-from evaluate.cli import main
-from evaluate.report import write_report
-from evaluate.store import result_path
+from flexbase.evaluate import grid as G
+from flexbase.evaluate import pool as P
+from flexbase.evaluate import run as R
+from flexbase.evaluate.cli import main
+from flexbase.evaluate.report import write_report
+from flexbase.evaluate.store import result_path
 
 ENV = {"duration_factor": 1.0, "dt": 0.02}
 REPO = Path(__file__).resolve().parents[1]
@@ -95,7 +95,7 @@ def _alive(pid: int) -> bool:
 def test_workers_exit_when_the_parent_is_killed(tmp_path):
     script = tmp_path / "parent.py"
     script.write_text(textwrap.dedent(f"""
-        from evaluate import grid as G, pool as P
+        from flexbase.evaluate import grid as G, pool as P
         if __name__ == "__main__":  # spawned workers re-import this file
             specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0"], ["T", "Y", "random:10"],
                                     ["rw_de", "mm1"], ["W1", "W2"], {{"duration_factor": 2.0}})

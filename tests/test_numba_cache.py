@@ -56,7 +56,7 @@ def test_kernel_sources_are_the_njit_modules_and_their_imports():
 def test_editing_a_callee_module_recompiles_the_cached_caller(tmp_path):
     root = tmp_path / "copy"
     root.mkdir()
-    for pkg in ("flexbase_env", "configs"):
+    for pkg in ("flexbase_env",):  # flexbase.configs: the installed one
         shutil.copytree(REPO / pkg, root / pkg, ignore=shutil.ignore_patterns("__pycache__"))
     cache = tmp_path / "numba_cache"
     first = _probe(root, cache)

@@ -11,7 +11,7 @@ import yaml
 
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.rollout import rollout
-from supervisors import PPOSupervisor, make_supervisor
+from flexbase.supervisors import PPOSupervisor, make_supervisor
 
 from test_supervisors import train_tiny_ppo
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from supervisors.gamma_map import SAFE_GAMMA_CENTER, action_to_gamma, gamma_to_action
+from flexbase.supervisors.gamma_map import SAFE_GAMMA_CENTER, action_to_gamma, gamma_to_action
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

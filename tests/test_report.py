@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import flexbase_env  # noqa: F401
-from evaluate.report import NORM_KEYS, aggregate_markdown, metric_rows, random_aggregate
+from flexbase.evaluate.report import NORM_KEYS, aggregate_markdown, metric_rows, random_aggregate
 from flexbase_env.metrics import EpisodeMetrics, episode_metrics
 from flexbase_env.rollout import rollout
-from supervisors.fixed import FixedGamma
+from flexbase.supervisors.fixed import FixedGamma
 
 
 def _metrics(Ef_integral, unstable=False, peak=100.0):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evaluate import reproduce as R
+from flexbase.evaluate import reproduce as R
 from flexbase_env.config import ConfigError
 from flexbase_env.model import FlexBaseModel
 

@@ -9,7 +9,7 @@ import pytest
 import flexbase_env  # noqa: F401
 from flexbase_env.metrics import episode_metrics
 from flexbase_env.rollout import rollout, rollout_batch
-from supervisors import FixedGamma, FuzzySupervisor
+from flexbase.supervisors import FixedGamma, FuzzySupervisor
 
 SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
 
@@ -48,10 +48,10 @@ def test_per_env_fixed_gammas_with_unstable_runs():
 
 
 def test_harness_batch_equals_one_by_one():
-    """evaluate.run.simulate_batch (what run_grid uses for fixed-γ and fuzzy runs) stores the
+    """flexbase.evaluate.run.simulate_batch (what run_grid uses for fixed-γ and fuzzy runs) stores the
     same results as simulate of each spec."""
-    from evaluate import grid as G
-    from evaluate import run as R
+    from flexbase.evaluate import grid as G
+    from flexbase.evaluate import run as R
 
     specs, _ = G.build_grid(["fixed_1e-2", "fuzzy_case2", "fixed_1"], ["T", "Y"], ["rw_de", "gpm"],
                             ["W1", "W3"], {})

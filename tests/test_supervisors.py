@@ -14,11 +14,11 @@ import yaml
 
 from flexbase_env.config import ConfigError
 from flexbase_env.observation import OBS_DIM, PD, THETAD
-from supervisors import (
+from flexbase.supervisors import (
     FixedGamma, FuzzySupervisor, Supervisor, action_to_gamma, available_supervisors,
     gamma_to_action, load_supervisor_config, make_supervisor,
 )
-from supervisors.registry import SUPERVISOR_CONFIG_DIR, resolve_policy_path
+from flexbase.supervisors.registry import SUPERVISOR_CONFIG_DIR, resolve_policy_path
 
 THESIS_FIXED = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
 
@@ -194,7 +194,7 @@ def test_registry_ppo_config():
         with pytest.raises(FileNotFoundError, match="ppo_rw_de_W1"):
             make_supervisor("ppo")
     else:
-        from supervisors import PPOSupervisor
+        from flexbase.supervisors import PPOSupervisor
         assert isinstance(make_supervisor("ppo"), PPOSupervisor)
 
 
@@ -265,7 +265,7 @@ def _obs_batch(n=7, seed=3):
 
 
 def test_ppo_supervisor_matches_model(tiny_ppo):
-    from supervisors import PPOSupervisor
+    from flexbase.supervisors import PPOSupervisor
 
     d, model, venv = tiny_ppo
     assert not np.allclose(venv.obs_rms.mean, 0.0)  # normalisation is not a no-op
@@ -285,7 +285,7 @@ def test_ppo_supervisor_matches_model(tiny_ppo):
 
 
 def test_ppo_from_dir_and_config_gamma_min(tmp_path, tiny_ppo):
-    from supervisors import PPOSupervisor
+    from flexbase.supervisors import PPOSupervisor
 
     d, model, venv = tiny_ppo
     run = tmp_path / "run"
@@ -309,7 +309,7 @@ def test_ppo_from_dir_and_config_gamma_min(tmp_path, tiny_ppo):
 
 
 def test_ppo_from_dir_pairs_best_model_with_its_statistics(tmp_path, tiny_ppo):
-    from supervisors import PPOSupervisor
+    from flexbase.supervisors import PPOSupervisor
 
     d, _, _ = tiny_ppo
     run = tmp_path / "run"
@@ -327,7 +327,7 @@ def test_ppo_from_dir_pairs_best_model_with_its_statistics(tmp_path, tiny_ppo):
 
 
 def test_ppo_errors(tmp_path, tiny_ppo):
-    from supervisors import PPOSupervisor
+    from flexbase.supervisors import PPOSupervisor
 
     d, _, _ = tiny_ppo
     with pytest.raises(FileNotFoundError, match="model"):
@@ -386,8 +386,8 @@ def _full_run(run: Path, d: Path) -> Path:
 
 @pytest.mark.parametrize("prefer_best", [False, True])
 def test_run_key_covers_exactly_the_files_loaded(tmp_path, tiny_ppo, prefer_best):
-    from evaluate.spec import resolve_spec
-    from evaluate.supervisor_spec import resolve_supervisor
+    from flexbase.evaluate.spec import resolve_spec
+    from flexbase.evaluate.supervisor_spec import resolve_supervisor
 
     run = _full_run(tmp_path / "my_ppo", tiny_ppo[0])
     spec = tmp_path / "sup.yaml"
@@ -407,8 +407,8 @@ def test_run_key_covers_exactly_the_files_loaded(tmp_path, tiny_ppo, prefer_best
 
 
 def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
-    from evaluate.grid import build_grid
-    from evaluate.pool import run_grid
+    from flexbase.evaluate.grid import build_grid
+    from flexbase.evaluate.pool import run_grid
 
     run = _full_run(tmp_path / "my_ppo", tiny_ppo[0])
     fixed = tmp_path / "my_fixed.yaml"
@@ -427,7 +427,7 @@ def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
     # the run directory's row is the episode of PPOSupervisor.from_dir(run), run directly
     from flexbase_env.metrics import episode_metrics
     from flexbase_env.rollout import rollout
-    from supervisors import PPOSupervisor
+    from flexbase.supervisors import PPOSupervisor
 
     direct = episode_metrics(rollout(gym.make("FlexBase-v0", maneuver="T", **env),
                                      PPOSupervisor.from_dir(run)))

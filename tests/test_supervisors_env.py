@@ -14,7 +14,7 @@ import pytest
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0)
 from flexbase_env.observation import GAMMA_PREV, OBS_DIM
-from supervisors import FuzzySupervisor, Supervisor, available_supervisors, make_supervisor
+from flexbase.supervisors import FuzzySupervisor, Supervisor, available_supervisors, make_supervisor
 
 ENV_KWARGS = {"maneuver": "T", "law": "rw_de", "weighting": "W1"}
 

@@ -13,10 +13,10 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from flexbase_env.env import FlexBaseEnv  # noqa: E402
-from supervisors.gamma_map import action_to_gamma  # noqa: E402
+from flexbase.supervisors.gamma_map import action_to_gamma  # noqa: E402
 from flexbase_env.config import ConfigError  # noqa: E402
-from train.config import DEFAULTS, load_config, validate_config  # noqa: E402
-from train.wrappers import LogGammaAction, ManeuverCycle, ManeuverMix  # noqa: E402
+from flexbase.train.config import DEFAULTS, load_config, validate_config  # noqa: E402
+from flexbase.train.wrappers import LogGammaAction, ManeuverCycle, ManeuverMix  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 GMIN = 1e-4  # not the default 1e-5, so the test sees that config.yaml's gamma_min is used
@@ -96,7 +96,7 @@ def test_validation_set_disjoint_from_training_draws():
     validation seed inside [seed, seed + n_envs) — refused by the config — would repeat the
     draws of training env 1."""
     from flexbase_env.maneuver import random_maneuvers
-    from train.ppo import validation_maneuvers
+    from flexbase.train.ppo import validation_maneuvers
 
     cfg = load_config(REPO / "configs" / "train" / "ppo.yaml")
     n_draws = 200  # more random episodes than any training env plays in the checks below
@@ -152,7 +152,7 @@ def test_config_defaults_and_meta_ignored():
 # ------------------------------------------------------------------------ training
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    from train.ppo import train
+    from flexbase.train.ppo import train
 
     out = tmp_path_factory.mktemp("ppo_run")
     res = train(tiny_config(), out, progress=False, command="pytest tiny run")
@@ -178,7 +178,7 @@ def test_training_saves_artefacts(trained):
 
 
 def test_ppo_supervisor_predicts_like_the_trained_model(trained):
-    from supervisors.ppo import PPOSupervisor
+    from flexbase.supervisors.ppo import PPOSupervisor
 
     out, res = trained
     model = res["model"]
@@ -204,7 +204,7 @@ def test_ppo_supervisor_predicts_like_the_trained_model(trained):
 def test_resume_continues_step_count(trained, tmp_path):
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from train.ppo import matching_vecnormalize, train
+    from flexbase.train.ppo import matching_vecnormalize, train
 
     out, _ = trained
     ckpt = out / "checkpoints" / "ppo_128_steps.zip"
@@ -227,14 +227,14 @@ def test_resume_continues_step_count(trained, tmp_path):
 def _dummy_venv():
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from train.wrappers import LogGammaAction
+    from flexbase.train.wrappers import LogGammaAction
     return DummyVecEnv([lambda: LogGammaAction(FlexBaseEnv())])
 
 
 def test_interrupt_saves_model(tmp_path, monkeypatch):
     from stable_baselines3 import PPO
 
-    from train.ppo import train
+    from flexbase.train.ppo import train
 
     def boom(self, *a, **k):
         self.num_timesteps = 7
@@ -248,7 +248,7 @@ def test_interrupt_saves_model(tmp_path, monkeypatch):
 
 
 def test_cli(tmp_path):
-    from train.cli import main
+    from flexbase.train.cli import main
 
     cfg_path = tmp_path / "tiny.yaml"
     cfg_path.write_text(yaml.safe_dump(tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99},
@@ -263,6 +263,6 @@ def test_cli(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("n_stepz: 3\n")
     assert main(["--config", str(bad), "--out", str(tmp_path / "b"), "--no-progress"]) == 2
-    proc = subprocess.run([sys.executable, "-m", "train", "--help"], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-m", "flexbase.train", "--help"], capture_output=True, text=True,
                           cwd=REPO, timeout=60)
     assert proc.returncode == 0 and "--resume" in proc.stdout

@@ -18,8 +18,8 @@ pytest.importorskip("stable_baselines3")
 
 from test_train import tiny_config  # noqa: E402
 
-from train.cli import main  # noqa: E402
-from train.ppo import train  # noqa: E402
+from flexbase.train.cli import main  # noqa: E402
+from flexbase.train.ppo import train  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -109,20 +109,20 @@ def test_missing_resume_file_and_malformed_yaml_are_clean_errors(tmp_path, capsy
     err = capsys.readouterr().err
     assert "bad.yaml" in err and "Traceback" not in err
     for argv in (["--resume", "nosuch.zip"], ["--config", str(bad)]):
-        proc = subprocess.run([sys.executable, "-m", "train", "--out", str(tmp_path / "c"),
+        proc = subprocess.run([sys.executable, "-m", "flexbase.train", "--out", str(tmp_path / "c"),
                                "--no-progress", *argv], capture_output=True, text=True,
                               cwd=tmp_path, timeout=120)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
 
 
 def test_default_config_found_outside_the_repository(tmp_path):
-    from train.cli import build_parser, _resolve_config_path
+    from flexbase.train.cli import build_parser, _resolve_config_path
 
     os.chdir(tmp_path)
     try:
         path = _resolve_config_path(build_parser().parse_args([]).config)
         assert path.is_file(), path
-        from train.config import load_config
+        from flexbase.train.config import load_config
         assert load_config(path)["n_timesteps"] > 0
     finally:
         os.chdir(REPO)

@@ -1,4 +1,4 @@
-"""``python -m train``: same as ``flexbase-train``."""
+"""``python -m flexbase.train``: same as ``flexbase-train``."""
 
 import sys
 

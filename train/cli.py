@@ -1,10 +1,10 @@
-"""``flexbase-train`` / ``python -m train``: train PPO on FlexBase-v0 from a YAML config.
+"""``flexbase-train`` / ``python -m flexbase.train``: train PPO on FlexBase-v0 from a YAML config.
 
 Examples::
 
     flexbase-train --config configs/train/ppo.yaml --out runs/ppo_rw_de_W1
-    python -m train --config configs/train/ppo.yaml --out runs/x --seed 3 --total-timesteps 50000
-    python -m train --config configs/train/ppo.yaml --out runs/x \\
+    python -m flexbase.train --config configs/train/ppo.yaml --out runs/x --seed 3 --total-timesteps 50000
+    python -m flexbase.train --config configs/train/ppo.yaml --out runs/x \\
         --resume runs/x/checkpoints/ppo_100000_steps.zip --total-timesteps 200000
 
 ``--total-timesteps`` is the total budget; a resumed run continues the checkpoint's step count
@@ -43,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _resolve_config_path(name: str):
     from pathlib import Path
 
-    from configs import CONFIG_DIR
+    from flexbase.configs import CONFIG_DIR
 
     p = Path(name)
     if p.is_file():

@@ -53,7 +53,7 @@ from flexbase_env.config import (
     to_dict,
 )
 from flexbase_env.maneuver import load_random_config
-from supervisors.gamma_map import GAMMA_MIN
+from flexbase.supervisors.gamma_map import GAMMA_MIN
 
 from .wrappers import check_maneuver_mix
 

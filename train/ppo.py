@@ -11,9 +11,9 @@ Output directory (``out``)::
     eval/evaluations.npz EvalCallback log
     tb/                  TensorBoard logs
 
-The names are those of :class:`supervisors.policy_dir.PolicyDir`, which
+The names are those of :class:`flexbase.supervisors.policy_dir.PolicyDir`, which
 ``PPOSupervisor.from_dir(out)`` and the evaluation's run key use too.
-See :mod:`train.config` for the seeds and why the validation set is disjoint from training.
+See :mod:`flexbase.train.config` for the seeds and why the validation set is disjoint from training.
 
 A folder holds one run: training into a non-empty ``out`` is refused unless it resumes
 (``resume``: the evaluation history up to the checkpoint's step and the best score carry over,
@@ -40,7 +40,7 @@ from flexbase_env.config import to_dict, write_yaml
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
 
-from supervisors.policy_dir import PolicyDir
+from flexbase.supervisors.policy_dir import PolicyDir
 
 from .config import validate_config
 from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix

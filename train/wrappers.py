@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flexbase_env.config import ConfigError, number
-from supervisors.gamma_map import GAMMA_MIN, SAFE_GAMMA_CENTER, action_to_gamma
+from flexbase.supervisors.gamma_map import GAMMA_MIN, SAFE_GAMMA_CENTER, action_to_gamma
 
 #: second entropy word of the mix rng, so it is never the env's own ``default_rng(seed)``
 MIX_SEED_TAG = 0x4D4958  # "MIX"
@@ -36,7 +36,7 @@ def check_maneuver_mix(path: str, mix: Any) -> dict[str, float]:
 
 class LogGammaAction(gym.ActionWrapper):
     """The policy acts in a ∈ [−1, 1]; the env receives γ = γ_min ** ((1 − a)/2)
-    (:func:`supervisors.gamma_map.action_to_gamma`; a = −1 → γ_min, a = 1 → 1). With
+    (:func:`flexbase.supervisors.gamma_map.action_to_gamma`; a = −1 → γ_min, a = 1 → 1). With
     ``gamma_center`` the map is log-linear through (−1, γ_min), (0, γ_c), (1, 1): an untrained
     Gaussian policy (mean a = 0) then plays γ_c. ``gamma_center=SAFE_GAMMA_CENTER`` is the
     recommended setting for training from scratch (README "Train your own agent")."""

@@ -1,5 +1,5 @@
 # PPO on FlexBase-v0 (law RW-DE, weighting W1): the shipped policy supervisors/policies/ppo_rw_de_W1.
-# Validated by train.config (unknown keys / wrong types are errors). Run:
+# Validated by flexbase.train.config (unknown keys / wrong types are errors). Run:
 #   flexbase-train --config configs/train/ppo.yaml --out runs/ppo_rw_de_W1
 env:
   law: rw_de
