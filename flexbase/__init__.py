@@ -15,3 +15,9 @@ try:
     __version__ = version("flexbase")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
+
+# In a source checkout whose install predates this layout (or that is not installed at all), the
+# folders sit beside this package: let ``flexbase.<folder>`` find them there too.
+_ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
+if (_ROOT / "pyproject.toml").is_file() and (_ROOT / "supervisors" / "__init__.py").is_file():
+    __path__.append(str(_ROOT))  # noqa: F821 (a package's __path__)
