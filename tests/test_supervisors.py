@@ -189,7 +189,7 @@ def test_registry_ppo_config():
     cfg = load_supervisor_config("ppo")
     assert cfg["type"] == "ppo"
     target = resolve_policy_path(cfg["path"])
-    assert target == Path(__import__("supervisors").__file__).resolve().parent / cfg["path"]
+    assert target == Path(__import__("flexbase.supervisors", fromlist=["_"]).__file__).resolve().parent / cfg["path"]
     if not (target.exists() or target.with_name(target.name + ".zip").exists()):
         with pytest.raises(FileNotFoundError, match="ppo_rw_de_W1"):
             make_supervisor("ppo")
