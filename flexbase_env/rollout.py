@@ -15,13 +15,17 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
     """Run ``supervisor`` for one full episode on ``env`` and return the per-step record.
 
     ``supervisor`` follows the SB3 policy interface
-    ``predict(obs, state, episode_start, deterministic) -> (action, state)``.
+    ``predict(obs, state, episode_start, deterministic) -> (action, state)``. A supervisor with
+    a ``begin_episode(env)`` method (the non-causal oracle, which reads the maneuver) gets the
+    unwrapped env after ``reset``.
     """
     obs, info = env.reset(seed=seed, options=options)
     if hasattr(supervisor, "reset"):
         supervisor.reset()
     if hasattr(supervisor, "check_env"):  # e.g. a policy warns on a law it was not trained on
         supervisor.check_env(env)
+    if hasattr(supervisor, "begin_episode"):
+        supervisor.begin_episode(env.unwrapped)
     record = EpisodeRecord(dt=env.unwrapped.config.dt, T_m=env.unwrapped.maneuver.T_m)
     state = None
     start = np.ones((1,), dtype=bool)

@@ -8,7 +8,10 @@ A supervisor config is one mapping tagged by ``type`` (validated by the config e
 * ``{type: fuzzy, case: case1, speed_limit_deg_s: 135}`` or ``{type: fuzzy, b: .., d: ..}``
   → :class:`FuzzySupervisor` (optional ``idle_gamma``; :class:`FuzzyConfig`);
 * ``{type: ppo, path: policies/ppo_rw_de_W1}`` → :class:`PPOSupervisor` (optional
-  ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``; :class:`PPOConfig`).
+  ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``; :class:`PPOConfig`);
+* ``{type: oracle, segments: 12, budget: 1200}`` → :class:`~supervisors.oracle.OracleSupervisor`,
+  the NON-CAUSAL best schedule of the maneuver known in advance (optional ``popsize``,
+  ``sigma0``, ``seed``, ``cache_dir``; :class:`OracleConfig`).
 
 An optional ``description`` is ignored. Fixed weights of the thesis set (§6) have files
 ``fixed_<value>.yaml``; any other ``fixed_<value>`` name (e.g. ``fixed_0.3``) is parsed
@@ -88,8 +91,25 @@ class PPOConfig:
     description: str = ""
 
 
-SupervisorConfig = Union[FixedConfig, FuzzyConfig, PPOConfig]
-SUPERVISOR_CONFIGS: tuple[type, ...] = (FixedConfig, FuzzyConfig, PPOConfig)
+@dataclass(frozen=True, kw_only=True)
+class OracleConfig:
+    """The oracle (NOT causal: reads the maneuver): a piecewise-constant log-γ schedule of
+    ``segments`` pieces optimised by CMA-ES with ``budget`` episodes (:mod:`supervisors.oracle`);
+    results cached in ``cache_dir`` (null: ``$FLEXBASE_ORACLE_CACHE`` or
+    ``~/.cache/flexbase/oracle``)."""
+
+    type: Literal["oracle"] = "oracle"
+    segments: int = setting(12, 1, 200)
+    budget: int = setting(1200, 0, 1_000_000)
+    popsize: int = setting(16, 2, 10_000)
+    sigma0: float = setting(0.5, 0.0, 5.0, lo_open=True)
+    seed: int = setting(0, 0)
+    cache_dir: Optional[str] = None
+    description: str = ""
+
+
+SupervisorConfig = Union[FixedConfig, FuzzyConfig, PPOConfig, OracleConfig]
+SUPERVISOR_CONFIGS: tuple[type, ...] = (FixedConfig, FuzzyConfig, PPOConfig, OracleConfig)
 
 
 def parse_supervisor_config(data: Mapping[str, Any] | SupervisorConfig,
@@ -185,6 +205,12 @@ def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
         if cfg.case is not None:
             return FuzzySupervisor.from_case(cfg.case, **extra)
         return FuzzySupervisor(cfg.b, cfg.d, **extra)
+    if isinstance(cfg, OracleConfig):
+        from .oracle import OracleSettings, OracleSupervisor
+
+        settings = OracleSettings(segments=cfg.segments, budget=cfg.budget, popsize=cfg.popsize,
+                                  sigma0=cfg.sigma0, seed=cfg.seed)
+        return OracleSupervisor(settings, cfg.cache_dir)
     return _build_ppo(cfg)
 
 

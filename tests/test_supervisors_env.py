@@ -61,6 +61,9 @@ SUPERVISOR_NAMES = available_supervisors()
 def _build(name: str, ppo_dir: Path) -> Supervisor:
     if name == "ppo":  # the shipped policy may not exist yet: use the tiny one
         return make_supervisor({"type": "ppo", "path": str(ppo_dir)})
+    if name == "oracle":  # a small search, cached beside the tiny policy
+        return make_supervisor("oracle", segments=3, budget=24, popsize=8,
+                               cache_dir=str(ppo_dir / "oracle"))
     return make_supervisor(name)
 
 
@@ -69,6 +72,8 @@ def test_full_episode(name, tiny_ppo_dir):
     env = make_env()
     sup = _build(name, tiny_ppo_dir)
     obs, _ = env.reset(seed=0)
+    if hasattr(sup, "begin_episode"):  # the non-causal oracle reads the maneuver
+        sup.begin_episode(env.unwrapped)
     assert obs.shape == (OBS_DIM,)
     gammas, done, steps = [], False, 0
     episode_start = np.array([True])
@@ -107,6 +112,9 @@ def test_evaluate_policy_accepts_supervisor(name, tiny_ppo_dir):
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
 
+    if name == "oracle":
+        pytest.skip("the oracle is not causal: it needs the maneuver (begin_episode), which "
+                    "evaluate_policy does not give")
     env = Monitor(make_env())
     sup = _build(name, tiny_ppo_dir)
     rewards, lengths = evaluate_policy(sup, env, n_eval_episodes=1, return_episode_rewards=True)
