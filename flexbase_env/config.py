@@ -453,15 +453,19 @@ class RandomManeuverConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Default reward: r = −w_E E_f/Ē_f,baseline − w_θ Σ_i max(0, |θ̇_i|/θ̇_max − 1)²,
+    """Default reward: r = −w_E E_f/Ē_f,baseline − w_θ Σ_i max(0, |θ̇_i|/θ̇_r − 1)²,
     and on an instability termination −w_term · (remaining steps). ``baseline_subtract``
-    replaces E_f by E_f − E_f,baseline(t) (same optimum, return independent of the maneuver)."""
+    replaces E_f by E_f − E_f,baseline(t) (same optimum, return independent of the maneuver).
+    θ̇_r = (1 − ``speed_margin``)·θ̇_max: the speed penalty starts below the limit (a margin)."""
 
     energy_weight: float = setting(1.0, 0.0, doc="w_E")
     speed_weight: float = setting(10.0, 0.0, doc="w_theta")
     termination_weight: float = setting(5.0, 0.0, doc="w_term, per remaining step")
     baseline_subtract: bool = setting(
         False, doc="energy term E_f - E_f,baseline(t) instead of E_f (same optimum)")
+    speed_margin: float = setting(
+        0.0, 0.0, 1.0, hi_open=True,
+        doc="speed penalty from (1 - speed_margin) * theta_dot_max on (0: at the limit)")
 
 
 @dataclass(frozen=True)

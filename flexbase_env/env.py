@@ -80,7 +80,8 @@ class FlexBaseEnv(gym.Env):
 
     ## Rewards
 
-    r = −w_E E_f/Ē_f,base − w_θ Σ_i max(0, |θ̇_i|/θ̇_max − 1)² at every step, where Ē_f,base is the
+    r = −w_E E_f/Ē_f,base − w_θ Σ_i max(0, |θ̇_i|/θ̇_r − 1)² at every step (θ̇_r = θ̇_max unless
+    ``reward.speed_margin`` puts it below the limit), where Ē_f,base is the
     time-mean base energy of the baseline law (u = 0) on the same maneuver (computed at reset,
     cached). On an instability termination −w_term·(remaining steps) is added, so that ending
     an episode early never pays. Defaults w_E = 1, w_θ = 10, w_term = 5 (``reward`` in the
@@ -160,7 +161,9 @@ class FlexBaseEnv(gym.Env):
         self.action_space = spaces.Box(0.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(*O.bounds(), (O.OBS_DIM,), np.float32)
         self._hard_limit = float(np.deg2rad(self.config.hard_speed_limit_deg_s))
-        self._thd_limit = float(np.deg2rad(self.config.joint_speed_limit_deg_s))
+        # the reward's speed threshold: the limit less the reward's margin
+        self._thd_limit = float(np.deg2rad(self.config.joint_speed_limit_deg_s)
+                                * (1.0 - self.config.reward.speed_margin))
         self._models: dict[tuple, FlexBaseModel] = {}
         if not (isinstance(maneuver, str) and maneuver == "random"):
             self._check_episode(resolve_maneuver(maneuver))  # validate eagerly

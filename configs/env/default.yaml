@@ -29,3 +29,5 @@ reward:
   speed_weight: 10.0        # w_theta
   termination_weight: 5.0   # w_term, per remaining step
   baseline_subtract: false  # energy term E_f - E_f,baseline(t) instead of E_f (same optimum)
+  # speed penalty from (1 - speed_margin) * theta_dot_max on (0: at the limit)
+  speed_margin: 0.0
