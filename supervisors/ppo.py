@@ -23,6 +23,18 @@ from .gamma_map import GAMMA_MAPPINGS, GAMMA_MIN, action_to_gamma
 from .policy_dir import PolicyDir
 
 GammaMapping = str | Callable[[np.ndarray], np.ndarray]
+#: the SB3 algorithms a policy may be trained with (``algo`` of the training config)
+ALGOS = ("ppo", "sac")
+
+
+def algo_class(algo: str) -> type:
+    """The stable-baselines3 class of ``algo`` (``"ppo"`` or ``"sac"``)."""
+    from stable_baselines3 import PPO, SAC
+
+    classes = {"ppo": PPO, "sac": SAC}
+    if algo not in classes:
+        raise ValueError(f"algo: must be one of {ALGOS}, got {algo!r}")
+    return classes[algo]
 
 
 class PPOSupervisor(Supervisor):
@@ -41,6 +53,8 @@ class PPOSupervisor(Supervisor):
             :mod:`flexbase.supervisors.gamma_map`).
         trained_on: ``(law, weighting)`` of the training env, if known (:meth:`from_dir` reads
             it from ``config.yaml``): running on another one warns (:meth:`check_env`).
+        algo: ``"ppo"`` or ``"sac"`` (the class that loads ``model_path``; ``from_dir`` reads
+            it from the run's ``config.yaml``).
     """
 
     def __init__(
@@ -51,16 +65,16 @@ class PPOSupervisor(Supervisor):
         gamma_min: float = GAMMA_MIN,
         gamma_center: float | None = None,
         trained_on: tuple[str | None, str | None] | None = None,
+        algo: str = "ppo",
     ) -> None:
-        from stable_baselines3 import PPO
-
         model_path = Path(model_path)
         if not model_path.is_file():
             raise FileNotFoundError(f"PPO model file not found: {model_path}")
+        self.algo = algo
         try:
-            self.model = PPO.load(str(model_path), device="cpu")
+            self.model = algo_class(algo).load(str(model_path), device="cpu")
         except Exception as exc:  # a truncated or foreign file: name it
-            raise ValueError(f"PPO model file {model_path} could not be loaded "
+            raise ValueError(f"{algo.upper()} model file {model_path} could not be loaded "
                              f"({type(exc).__name__}: {exc})") from exc
         shape = self.model.observation_space.shape
         if shape != (OBS_DIM,):
@@ -132,6 +146,10 @@ class PPOSupervisor(Supervisor):
         gmin = run.gamma_min()
         if gmin is not None:
             kwargs.setdefault("gamma_min", gmin)
+        if files.config is not None:
+            from flexbase_env.config import read_yaml
+
+            kwargs.setdefault("algo", read_yaml(files.config, "training config").get("algo", "ppo"))
         return cls(files.model, **kwargs)
 
     def check_env(self, env: Any) -> None:

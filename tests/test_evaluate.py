@@ -308,3 +308,26 @@ def test_goal_check_over_harness_rows(tmp_path):
     assert "Goal check of 'fixed_0.5'" in rep["markdown"] and "Random set (2 maneuvers)" in rep["markdown"]
     with pytest.raises(ValueError, match="not among the results"):
         goal_check(g.ok, "ppo")
+
+
+def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
+    """An oracle in the grid is never the best competitor; its share is recomputed from the rows."""
+    from evaluate.goal import goal_check
+    from evaluate.report import metric_rows
+
+    spec = tmp_path / "oracle_small.yaml"
+    spec.write_text(f"type: oracle\nsegments: 3\nbudget: 16\npopsize: 8\n"
+                    f"cache_dir: {tmp_path / 'cache'}\n")
+    specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0", str(spec)], ["T"], env=ENV)
+    g = P.run_grid(specs, tmp_path / "runs", jobs=1, progress=False)
+    rows = {r["supervisor"]: r for r in metric_rows(g.ok) if r["law"] != "baseline"}
+    (grp,) = goal_check(g.ok, "fixed_0.5")["groups"]
+    (o,) = grp["rows"]
+    orc, best = rows["oracle_small"], rows["fixed_1.0"]
+    assert o["best"]["fixed"][1] == "fixed_1.0" and "other" not in o["best"]
+    assert orc["Ef_integral"] <= best["Ef_integral"]  # seeded with the fixed grid's best
+    assert o["oracle"] == orc["Ef_integral"]
+    want = (best["Ef_integral"] - rows["fixed_0.5"]["Ef_integral"]) / (
+        best["Ef_integral"] - orc["Ef_integral"])
+    assert o["oracle_share"] == pytest.approx(want)
+    assert grp["all"]["mean_oracle_share"] == pytest.approx(want)

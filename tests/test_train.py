@@ -266,3 +266,61 @@ def test_cli(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "flexbase.train", "--help"], capture_output=True, text=True,
                           cwd=REPO, timeout=60)
     assert proc.returncode == 0 and "--resume" in proc.stdout
+
+
+# ------------------------------------------------------------------------ batched training, SAC
+def test_mix_allocation_shares():
+    from train.wrappers import mix_allocation
+
+    a = mix_allocation({"T": 0.125, "Y": 0.125, "random": 0.75}, 16)
+    assert (a.count("T"), a.count("Y"), a.count("random")) == (2, 2, 12)
+    b = mix_allocation({"T": 0.05, "Y": 0.0, "random": 0.95}, 4)  # T kept, Y (p = 0) never
+    assert b.count("T") == 1 and "Y" not in b and len(b) == 4
+    assert mix_allocation({"T": 1.0, "Y": 1.0}, 1) in (["T"], ["Y"])
+
+
+def test_log_gamma_vec_action_reaches_the_batched_env():
+    from flexbase_env.sb3 import FlexBaseSB3VecEnv
+    from train.wrappers import LogGammaVecAction
+
+    venv = LogGammaVecAction(FlexBaseSB3VecEnv(2, maneuver=["T", "Y"]), GMIN)
+    assert venv.action_space.low[0] == -1 and venv.action_space.high[0] == 1
+    venv.reset()
+    venv.step(np.array([[-1.0], [0.5]], np.float32))
+    g = [e._diag[15] for e in venv.venv.venv.envs]  # D_GAMMA: the γ the kernel applied
+    np.testing.assert_allclose(g, [GMIN, GMIN ** 0.25], rtol=1e-6)
+
+
+def test_speed_margin_moves_the_penalty_below_the_limit():
+    env0 = FlexBaseEnv(maneuver="T")
+    env1 = FlexBaseEnv(maneuver="T", reward={"speed_margin": 0.1})
+    assert env1._thd_limit == pytest.approx(0.9 * env0._thd_limit)
+    lim = env0._thd_limit
+    w = np.array([0.95 * lim, 0.0, 0.0])  # under the limit, above 90 % of it
+    assert env0.reward_fn(0.0, w, env0._thd_limit, 0)[1] == 0.0
+    assert env1.reward_fn(0.0, w, env1._thd_limit, 0)[1] == pytest.approx(
+        -10.0 * (0.95 / 0.9 - 1.0) ** 2)
+    with pytest.raises(ConfigError, match="speed_margin"):
+        FlexBaseEnv(reward={"speed_margin": 1.0})
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_batched_training_and_supervisor(algo, tmp_path):
+    """PPO and SAC train on the batched env through the same trainer; the run directory loads
+    as a supervisor of the right algorithm that acts like the saved model."""
+    from supervisors import make_supervisor
+    from train.ppo import train
+
+    cfg = tiny_config(algo=algo, vec_env="batched", n_envs=4, n_timesteps=256,
+                      eval={"freq": 128, "n_random": 1, "seed": 99}, checkpoint_freq=0,
+                      tensorboard=False, sac={"learning_starts": 64, "buffer_size": 1000},
+                      init_action=0.8)
+    res = train(cfg, tmp_path / algo, progress=False)
+    assert res["status"] == "completed" and res["num_timesteps"] >= 256
+    # the validation runs (EvalCallback syncs the normalisation through the same wrappers)
+    assert (tmp_path / algo / "eval" / "evaluations.npz").is_file()
+    sup = make_supervisor({"type": "ppo", "path": str(tmp_path / algo)})
+    assert sup.algo == algo and type(sup.model).__name__ == algo.upper()
+    obs = FlexBaseEnv(maneuver="Y").reset()[0]
+    a, _ = sup.model.predict(sup.normalize(obs), deterministic=True)
+    assert sup.predict(obs)[0][0] == pytest.approx(action_to_gamma(float(a[0]), GMIN), rel=1e-5)

@@ -55,11 +55,13 @@ from flexbase_env.config import (
 from flexbase_env.maneuver import load_random_config
 from flexbase.supervisors.gamma_map import GAMMA_MIN
 
+from supervisors.ppo import ALGOS
+
 from .wrappers import check_maneuver_mix
 
 POLICIES = ("MlpPolicy",)
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-VEC_ENV_CLASSES = ("dummy", "subproc")
+VEC_ENV_CLASSES = ("dummy", "subproc", "batched")
 
 
 # ------------------------------------------------------------------------ custom checks
@@ -150,13 +152,28 @@ class EvalConfig:
 
 
 @dataclass(frozen=True)
+class SACConfig:
+    """The SAC-only hyperparameters (``algo: sac``; learning_rate, batch_size, gamma,
+    policy_kwargs are the shared keys)."""
+
+    buffer_size: int = setting(300_000, 1)
+    learning_starts: int = setting(10_000, 0)
+    train_freq: int = setting(1, 1)
+    gradient_steps: int = setting(4, 1)
+    tau: float = setting(0.005, 0.0, 1.0, lo_open=True)
+    ent_coef: Any = setting("auto")
+    target_entropy: Any = setting("auto")
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """PPO on FlexBase-v0 (rl-zoo style hyperparameters plus the env section)."""
 
     _IGNORED_KEYS = ("meta",)  # written by the trainer into the run's config.yaml
 
+    algo: str = setting("ppo", choices=ALGOS)
     env: TrainEnvConfig = setting(default_factory=TrainEnvConfig)
-    n_envs: int = setting(4, 1, 64)
+    n_envs: int = setting(4, 1, 256)
     vec_env: str = setting("dummy", choices=VEC_ENV_CLASSES)
     n_timesteps: int = setting(300_000, 1)
     policy: str = setting("MlpPolicy", choices=POLICIES)
@@ -175,6 +192,7 @@ class TrainConfig:
     normalize: NormalizeConfig = setting(default_factory=NormalizeConfig)
     seed: int = setting(0, 0, 2**31 - 1)
     eval: EvalConfig = setting(default_factory=EvalConfig)
+    sac: SACConfig = setting(default_factory=SACConfig)
     checkpoint_freq: int = setting(50_000, 0)
     tensorboard: bool = True
     torch_threads: int = setting(1, 0, 256)

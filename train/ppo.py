@@ -42,8 +42,10 @@ from flexbase_env.maneuver import random_set
 
 from flexbase.supervisors.policy_dir import PolicyDir
 
+from supervisors.ppo import algo_class
+
 from .config import validate_config
-from .wrappers import LogGammaAction, ManeuverCycle, ManeuverMix
+from .wrappers import LogGammaAction, LogGammaVecAction, ManeuverCycle, ManeuverMix, mix_allocation
 
 CHECKPOINT_PREFIX = "ppo"
 
@@ -80,9 +82,20 @@ def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:
 
 
 def make_train_vec_env(cfg: dict):
-    """``n_envs`` training envs (Dummy- or SubprocVecEnv), env i seeded with ``seed + i``."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    """``n_envs`` training envs (Dummy- or SubprocVecEnv of single envs, or ``batched``: the
+    native batched env through :class:`flexbase_env.sb3.FlexBaseSB3VecEnv`, one kernel call
+    per step, the maneuver mix as a fixed share of the envs), env i seeded with ``seed + i``."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
+    if cfg["vec_env"] == "batched":
+        from flexbase_env.sb3 import FlexBaseSB3VecEnv
+
+        mans = mix_allocation(cfg["env"]["maneuver_mix"], cfg["n_envs"])
+        venv = LogGammaVecAction(VecMonitor(FlexBaseSB3VecEnv(
+            cfg["n_envs"], maneuver=mans, **env_kwargs(cfg))), cfg["env"]["gamma_min"])
+        venv.seed(cfg["seed"])
+        venv.action_space.seed(cfg["seed"])
+        return venv
     fns = [make_train_env_fn(cfg, i) for i in range(cfg["n_envs"])]
     if cfg["vec_env"] == "subproc" and cfg["n_envs"] > 1:
         venv = SubprocVecEnv(fns, start_method="spawn" if sys.platform == "darwin" else None)
@@ -97,14 +110,20 @@ def make_eval_vec_env(cfg: dict, maneuvers: list):
     """One env cycling through the validation maneuvers, normalised like training
     (``training=False``, ``norm_reward=False``; EvalCallback syncs the statistics)."""
     from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+
+    batched = cfg["vec_env"] == "batched"
 
     def _init():
         env = FlexBaseEnv(maneuver="T", **env_kwargs(cfg))
         env = ManeuverCycle(env, maneuvers)
+        if batched:
+            return env
         env = LogGammaAction(env, cfg["env"]["gamma_min"])
         return Monitor(env)
     venv = DummyVecEnv([_init])
+    if batched:  # the training env's wrapper chain, so that EvalCallback can sync VecNormalize
+        venv = LogGammaVecAction(VecMonitor(venv), cfg["env"]["gamma_min"])
     n = cfg["normalize"]
     if n["norm_obs"] or n["norm_reward"]:
         venv = VecNormalize(venv, training=False, norm_obs=n["norm_obs"], norm_reward=False,
@@ -258,7 +277,7 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
     refused (``FileExistsError``) unless ``resume`` or ``overwrite`` (module docstring).
     """
     import torch
-    from stable_baselines3 import PPO
+    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import (BaseCallback, CallbackList, CheckpointCallback,
                                                     EvalCallback)
     from stable_baselines3.common.vec_env import VecNormalize
@@ -289,7 +308,7 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
             venv = VecNormalize.load(str(vn_path), venv)
             venv.training = True
             venv.norm_reward = norm["norm_reward"]
-        model = PPO.load(str(resume), env=venv, device=cfg["device"],
+        model = algo_class(cfg["algo"]).load(str(resume), env=venv, device=cfg["device"],
                          tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None)
         model.set_random_seed(cfg["seed"])
     else:
@@ -297,20 +316,36 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
             venv = VecNormalize(venv, norm_obs=norm["norm_obs"], norm_reward=norm["norm_reward"],
                                 clip_obs=norm["clip_obs"], clip_reward=norm["clip_reward"],
                                 gamma=cfg["gamma"])
-        model = PPO(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
-                    n_steps=cfg["n_steps"], batch_size=cfg["batch_size"], n_epochs=cfg["n_epochs"],
-                    gamma=cfg["gamma"], gae_lambda=cfg["gae_lambda"],
-                    clip_range=_schedule(cfg["clip_range"]), ent_coef=cfg["ent_coef"],
-                    vf_coef=cfg["vf_coef"], max_grad_norm=cfg["max_grad_norm"],
-                    policy_kwargs=policy_kwargs(cfg), seed=cfg["seed"], device=cfg["device"],
-                    tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None,
-                    verbose=verbose)
+        tb = str(out / "tb") if cfg["tensorboard"] else None
+        if cfg["algo"] == "sac":
+            sc = cfg["sac"]
+            pk = policy_kwargs(cfg)
+            pk.pop("ortho_init", None)  # PPO's ActorCriticPolicy only
+            model = SAC(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
+                        buffer_size=sc["buffer_size"], learning_starts=sc["learning_starts"],
+                        batch_size=cfg["batch_size"], tau=sc["tau"], gamma=cfg["gamma"],
+                        train_freq=sc["train_freq"], gradient_steps=sc["gradient_steps"],
+                        ent_coef=sc["ent_coef"], target_entropy=sc["target_entropy"],
+                        policy_kwargs=pk, seed=cfg["seed"], device=cfg["device"],
+                        tensorboard_log=tb, verbose=verbose)
+        else:
+            model = PPO(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
+                        n_steps=cfg["n_steps"], batch_size=cfg["batch_size"],
+                        n_epochs=cfg["n_epochs"], gamma=cfg["gamma"], gae_lambda=cfg["gae_lambda"],
+                        clip_range=_schedule(cfg["clip_range"]), ent_coef=cfg["ent_coef"],
+                        vf_coef=cfg["vf_coef"], max_grad_norm=cfg["max_grad_norm"],
+                        policy_kwargs=policy_kwargs(cfg), seed=cfg["seed"], device=cfg["device"],
+                        tensorboard_log=tb, verbose=verbose)
         if cfg["init_action"] is not None:
             # start the policy's mean action at init_action (a = 0 is γ = sqrt(γ_min), which
-            # is unstable on T): with ortho_init the action layer's weights are ~0.01, so the
-            # initial mean is ~ this bias
+            # is unstable on T): the action layer's weights are small at init, so the initial
+            # mean is ~ this bias (SAC squashes the mean by tanh: its bias is atanh(a0))
             with torch.no_grad():
-                model.policy.action_net.bias.fill_(float(cfg["init_action"]))
+                if cfg["algo"] == "sac":
+                    model.actor.mu.bias.fill_(float(np.arctanh(np.clip(cfg["init_action"],
+                                                                       -0.999, 0.999))))
+                else:
+                    model.policy.action_net.bias.fill_(float(cfg["init_action"]))
     start_steps = int(model.num_timesteps)
 
     callbacks: list = []
@@ -349,7 +384,7 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         if remaining > 0:
             model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
                         reset_num_timesteps=resume is None, progress_bar=progress,
-                        tb_log_name="PPO")
+                        tb_log_name=cfg["algo"].upper())
     except KeyboardInterrupt:
         status = "interrupted"
     except BaseException:

@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from flexbase_env.config import ConfigError, number
 from flexbase.supervisors.gamma_map import GAMMA_MIN, SAFE_GAMMA_CENTER, action_to_gamma
@@ -52,6 +53,44 @@ class LogGammaAction(gym.ActionWrapper):
     def action(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         return action_to_gamma(a, self.gamma_min, self.gamma_center).astype(np.float32)
+
+
+class LogGammaVecAction(VecEnvWrapper):
+    """:class:`LogGammaAction` for an SB3 ``VecEnv`` (the batched env): the policy acts in
+    a ∈ [−1, 1] per env, the envs receive γ = γ_min ** ((1 − a)/2)."""
+
+    def __init__(self, venv, gamma_min: float = GAMMA_MIN) -> None:
+        action_to_gamma(0.0, gamma_min)  # validates gamma_min
+        self.gamma_min = float(gamma_min)
+        super().__init__(venv, action_space=spaces.Box(-1.0, 1.0, (1,), np.float32))
+
+    def step_async(self, actions) -> None:
+        a = np.asarray(actions, dtype=np.float64).reshape(-1)
+        self.venv.step_async(action_to_gamma(a, self.gamma_min).reshape(-1, 1))
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+
+def mix_allocation(mix: Mapping[str, float], n_envs: int) -> list[str]:
+    """The maneuver of each of ``n_envs`` batched envs for a maneuver mix: counts proportional
+    to the probabilities (largest remainders), every maneuver with p > 0 at least once when
+    n_envs allows. The batched env keeps an env's maneuver spec over its episodes."""
+    checked = check_maneuver_mix("maneuver_mix", mix)
+    names = [k for k, p in checked.items() if p > 0]
+    probs = np.array([checked[k] for k in names]) / sum(checked[k] for k in names)
+    raw = probs * n_envs
+    counts = np.floor(raw).astype(int)
+    if n_envs >= len(names):
+        counts = np.maximum(counts, 1)
+    while counts.sum() > n_envs:
+        counts[int(np.argmax(counts))] -= 1
+    while counts.sum() < n_envs:
+        counts[int(np.argmax(raw - counts))] += 1
+    return [n for n, c in zip(names, counts) for _ in range(c)]
 
 
 class ManeuverMix(gym.Wrapper):
