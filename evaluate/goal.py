@@ -95,7 +95,7 @@ def goal_check(results: Sequence[Mapping[str, Any]], candidate: str,
                     lim = speed_limit_deg_s or limits[runs[0]["group"]]
                     if all(_qualified(r, lim) for r in runs):
                         sums[s] = sum(r["Ef_integral"] for r in runs)
-            others = {s: v for s, v in sums.items() if s != candidate}
+            others = {s: v for s, v in sums.items() if s != candidate and s not in oracles}
             best_sum = min(others.items(), key=lambda kv: kv[1]) if others else (None, math.nan)
             summary = {"n": len(rnd), "wins": sum(o["win"] for o in rnd),
                        "candidate_qualified_on_all": candidate in sums,

@@ -318,11 +318,13 @@ def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     spec = tmp_path / "oracle_small.yaml"
     spec.write_text(f"type: oracle\nsegments: 3\nbudget: 16\npopsize: 8\n"
                     f"cache_dir: {tmp_path / 'cache'}\n")
-    specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0", str(spec)], ["T"], env=ENV)
+    specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0", str(spec)], ["T", "random:1"], env=ENV)
     g = P.run_grid(specs, tmp_path / "runs", jobs=1, progress=False)
-    rows = {r["supervisor"]: r for r in metric_rows(g.ok) if r["law"] != "baseline"}
+    rows = {r["supervisor"]: r for r in metric_rows(g.ok)
+            if r["law"] != "baseline" and r["maneuver"] == "T"}
     (grp,) = goal_check(g.ok, "fixed_0.5")["groups"]
-    (o,) = grp["rows"]
+    o = grp["rows"][0]
+    assert o["maneuver"] == "T" and grp["random"]["best_other_sum"][0] == "fixed_1.0"
     orc, best = rows["oracle_small"], rows["fixed_1.0"]
     assert o["best"]["fixed"][1] == "fixed_1.0" and "other" not in o["best"]
     assert orc["Ef_integral"] <= best["Ef_integral"]  # seeded with the fixed grid's best
@@ -330,4 +332,5 @@ def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     want = (best["Ef_integral"] - rows["fixed_0.5"]["Ef_integral"]) / (
         best["Ef_integral"] - orc["Ef_integral"])
     assert o["oracle_share"] == pytest.approx(want)
-    assert grp["all"]["mean_oracle_share"] == pytest.approx(want)
+    shares = [r["oracle_share"] for r in grp["rows"] if r["oracle_share"] == r["oracle_share"]]
+    assert grp["all"]["mean_oracle_share"] == pytest.approx(sum(shares) / len(shares))
