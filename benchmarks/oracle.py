@@ -12,8 +12,8 @@ import time
 
 import flexbase_env  # noqa: F401
 from flexbase_env.maneuver import resolve_maneuvers
-from supervisors import load_supervisor_config, parse_supervisor_config
-from supervisors.oracle import OracleProblem, OracleSettings, solve
+from flexbase.supervisors import load_supervisor_config, parse_supervisor_config
+from flexbase.supervisors.oracle import OracleProblem, OracleSettings, solve
 
 
 def main() -> None:

@@ -178,7 +178,7 @@ def optimise(problem: OracleProblem) -> dict[str, Any]:
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
-    from evaluate.store import write_json_atomic
+    from flexbase.evaluate.store import write_json_atomic
 
     write_json_atomic(path, obj)
 

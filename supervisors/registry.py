@@ -9,7 +9,7 @@ A supervisor config is one mapping tagged by ``type`` (validated by the config e
   → :class:`FuzzySupervisor` (optional ``idle_gamma``; :class:`FuzzyConfig`);
 * ``{type: ppo, path: policies/ppo_rw_de_W1}`` → :class:`PPOSupervisor` (optional
   ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``; :class:`PPOConfig`);
-* ``{type: oracle, segments: 12, budget: 1200}`` → :class:`~supervisors.oracle.OracleSupervisor`,
+* ``{type: oracle, segments: 12, budget: 1200}`` → :class:`~flexbase.supervisors.oracle.OracleSupervisor`,
   the NON-CAUSAL best schedule of the maneuver known in advance (optional ``popsize``,
   ``sigma0``, ``seed``, ``cache_dir``; :class:`OracleConfig`).
 
@@ -94,7 +94,7 @@ class PPOConfig:
 @dataclass(frozen=True, kw_only=True)
 class OracleConfig:
     """The oracle (NOT causal: reads the maneuver): a piecewise-constant log-γ schedule of
-    ``segments`` pieces optimised by CMA-ES with ``budget`` episodes (:mod:`supervisors.oracle`);
+    ``segments`` pieces optimised by CMA-ES with ``budget`` episodes (:mod:`flexbase.supervisors.oracle`);
     results cached in ``cache_dir`` (null: ``$FLEXBASE_ORACLE_CACHE`` or
     ``~/.cache/flexbase/oracle``)."""
 

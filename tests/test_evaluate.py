@@ -312,8 +312,8 @@ def test_goal_check_over_harness_rows(tmp_path):
 
 def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     """An oracle in the grid is never the best competitor; its share is recomputed from the rows."""
-    from evaluate.goal import goal_check
-    from evaluate.report import metric_rows
+    from flexbase.evaluate.goal import goal_check
+    from flexbase.evaluate.report import metric_rows
 
     spec = tmp_path / "oracle_small.yaml"
     spec.write_text(f"type: oracle\nsegments: 3\nbudget: 16\npopsize: 8\n"

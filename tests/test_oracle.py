@@ -15,8 +15,8 @@ from flexbase_env.params import D_EF, N_DIAG
 from flexbase_env.rollout import rollout
 from flexbase_env.schedule import evaluate_schedules
 from flexbase_env.simulator import OK, run_episode
-from supervisors import make_supervisor
-from supervisors.oracle import OracleProblem, OracleSettings, OracleSupervisor, solve
+from flexbase.supervisors import make_supervisor
+from flexbase.supervisors.oracle import OracleProblem, OracleSettings, OracleSupervisor, solve
 
 SMALL = OracleSettings(segments=4, budget=48, popsize=8, seed=0)
 THESIS_GAMMAS = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
@@ -81,7 +81,7 @@ def test_oracle_never_worse_than_fixed_and_under_limit(limit, tmp_path):
 
 
 def test_cache_reuse_and_key(tmp_path, monkeypatch):
-    import supervisors.oracle as oracle
+    import flexbase.supervisors.oracle as oracle
 
     p = OracleProblem("Y", settings=SMALL)
     first = solve(p, tmp_path)

@@ -270,7 +270,7 @@ def test_cli(tmp_path):
 
 # ------------------------------------------------------------------------ batched training, SAC
 def test_mix_allocation_shares():
-    from train.wrappers import mix_allocation
+    from flexbase.train.wrappers import mix_allocation
 
     a = mix_allocation({"T": 0.125, "Y": 0.125, "random": 0.75}, 16)
     assert (a.count("T"), a.count("Y"), a.count("random")) == (2, 2, 12)
@@ -281,7 +281,7 @@ def test_mix_allocation_shares():
 
 def test_log_gamma_vec_action_reaches_the_batched_env():
     from flexbase_env.sb3 import FlexBaseSB3VecEnv
-    from train.wrappers import LogGammaVecAction
+    from flexbase.train.wrappers import LogGammaVecAction
 
     venv = LogGammaVecAction(FlexBaseSB3VecEnv(2, maneuver=["T", "Y"]), GMIN)
     assert venv.action_space.low[0] == -1 and venv.action_space.high[0] == 1
@@ -308,8 +308,8 @@ def test_speed_margin_moves_the_penalty_below_the_limit():
 def test_batched_training_and_supervisor(algo, tmp_path):
     """PPO and SAC train on the batched env through the same trainer; the run directory loads
     as a supervisor of the right algorithm that acts like the saved model."""
-    from supervisors import make_supervisor
-    from train.ppo import train
+    from flexbase.supervisors import make_supervisor
+    from flexbase.train.ppo import train
 
     cfg = tiny_config(algo=algo, vec_env="batched", n_envs=4, n_timesteps=256,
                       eval={"freq": 128, "n_random": 1, "seed": 99}, checkpoint_freq=0,

@@ -55,7 +55,7 @@ from flexbase_env.config import (
 from flexbase_env.maneuver import load_random_config
 from flexbase.supervisors.gamma_map import GAMMA_MIN
 
-from supervisors.ppo import ALGOS
+from flexbase.supervisors.ppo import ALGOS
 
 from .wrappers import check_maneuver_mix
 

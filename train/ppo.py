@@ -42,7 +42,7 @@ from flexbase_env.maneuver import random_set
 
 from flexbase.supervisors.policy_dir import PolicyDir
 
-from supervisors.ppo import algo_class
+from flexbase.supervisors.ppo import algo_class
 
 from .config import validate_config
 from .wrappers import LogGammaAction, LogGammaVecAction, ManeuverCycle, ManeuverMix, mix_allocation
