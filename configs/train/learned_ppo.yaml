@@ -1,5 +1,6 @@
-# The learned supervisor of issue 10 (PPO, RW-DE, W1), trained on the native batched env.
-#   flexbase-train --config configs/train/learned_ppo.yaml --out runs/learned_ppo --seed 0
+# The PPO recipe tried in issue 10 (RW-DE, W1) on the native batched env. NOT shipped: it loses to
+# the shipped ppo policy on the test set (README "Oracle and learned supervisors", docs/LEARNED.md).
+#   flexbase-train --config configs/train/learned_ppo.yaml --out runs/learned_ppo --seed 200
 algo: ppo
 env:
   law: rw_de
