@@ -509,7 +509,7 @@ def trace(profile: Profile, man: str, law: str, weighting: str, gamma: float) ->
     from flexbase_env.maneuver import command
 
     m = profile.maneuver(man)
-    env = gym.make("FlexBase-v0", maneuver=m, law=law, weighting=weighting,
+    env = gym.make("FlexBase-v1", maneuver=m, law=law, weighting=weighting,
                    model=profile.model_config(), **profile.env)
     env.reset()
     u = env.unwrapped

@@ -1,6 +1,6 @@
 """One run: simulate a :class:`~flexbase.evaluate.spec.RunSpec` and store its result.
 
-    gymnasium.make("FlexBase-v0", maneuver=..., law=..., weighting=..., config=<the spec's env
+    gymnasium.make("FlexBase-v1", maneuver=..., law=..., weighting=..., config=<the spec's env
     config>, model=<its model config>) → flexbase_env.rollout.rollout(env, supervisor)
     → flexbase_env.metrics.episode_metrics
 
@@ -50,14 +50,14 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
     """Run one spec and return its result dict (not written)."""
     import gymnasium as gym
 
-    import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+    import flexbase_env  # noqa: F401  (registers FlexBase-v1)
     from flexbase_env.maneuver import load_random_config
     from flexbase_env.rollout import rollout
 
     t0 = time.perf_counter()
     sup = supervisor_for(spec)
     # the env gets exactly the configs the key was computed from
-    env = gym.make("FlexBase-v0", maneuver=spec.maneuver, law=spec.law, weighting=spec.weighting,
+    env = gym.make("FlexBase-v1", maneuver=spec.maneuver, law=spec.law, weighting=spec.weighting,
                    config=spec.env_config, model=spec.model_config,
                    random_maneuver=load_random_config())
     try:

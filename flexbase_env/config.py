@@ -468,9 +468,19 @@ class RewardConfig:
         doc="speed penalty from (1 - speed_margin) * theta_dot_max on (0: at the limit)")
 
 
+#: the settings of ``FlexBase-v0`` that differ from the :class:`EnvConfig` defaults (those of
+#: ``FlexBase-v1``, the thesis reading, docs/REPRODUCTION.md): B⁺ Euclidean in the joint
+#: torques, the law sampled at the env step, RK4 with 4 sub-steps. ``FlexBase-v0`` is
+#: registered with them, so it gives the episodes of 0.1.0.
+V0_ENV_SETTINGS: dict[str, Any] = {"wrench_metric": "joint", "modal_mass": "structure",
+                                   "control_dt": None, "substeps": 4}
+
+
 @dataclass(frozen=True)
 class EnvConfig:
-    """Simulation, law and task settings of ``FlexBase-v0``."""
+    """Simulation, law and task settings; the defaults are ``FlexBase-v1``'s (the thesis reading:
+    B⁺ in the modal coordinates of the base without the robot, the law sampled every 1 ms,
+    γ chosen every 10 ms). ``FlexBase-v0`` overrides :data:`V0_ENV_SETTINGS`."""
 
     law: str = setting("rw_de", choices=LAWS, doc=" | ".join(LAWS) + "   (Table III)")
     weighting: str = setting("W1", choices=WEIGHTINGS,
@@ -481,10 +491,11 @@ class EnvConfig:
                             "base mode (23.3 rad/s unloaded, period 0.27 s); episodes are capped "
                             "at 1e6 steps")
     control_dt: typing.Optional[float] = setting(
-        None, 0.0, 1.0, lo_open=True,
+        0.001, 0.0, 1.0, lo_open=True,
         doc="s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; "
-            "theta_dd held over it); dt = n*control_dt; null = dt")
-    substeps: int = setting(4, 1, 1000, doc="RK4 sub-steps per sampling period")
+            "theta_dd held over it); dt must be an integer multiple n*control_dt; null = dt "
+            "(FlexBase-v0)")
+    substeps: int = setting(1, 1, 1000, doc="RK4 sub-steps per sampling period (FlexBase-v0: 4)")
     duration_factor: float = setting(
         2.0, 1.0, 100.0, doc="episode length = duration_factor * T_m (maneuver + settling)")
     joint_speed_limit_deg_s: float = setting(
@@ -502,9 +513,9 @@ class EnvConfig:
         0.999, 0.0, 1.0, lo_open=True, hi_open=True,
         doc="|theta_dot_i| / theta_dot_max is capped here inside W3")
     wrench_metric: str = setting(
-        "joint", choices=("joint", "modal"),
-        doc="metric of the least squares B+ solves (eqs. 82, 118-120): joint B+ = B^T/(B^T B) | "
-            "modal B+ = B^T M^-1/(B^T M^-1 B)")
+        "modal", choices=("joint", "modal"),
+        doc="metric of the least squares B+ solves (eqs. 82, 118-120): joint B+ = B^T/(B^T B) "
+            "(FlexBase-v0) | modal B+ = B^T M^-1/(B^T M^-1 B)")
     modal_mass: str = setting(
         "structure", choices=("structure", "coupled"),
         doc="modal metric only: M that defines the base modes, structure = the base links "
@@ -528,8 +539,9 @@ class EnvConfig:
             n = self.dt / self.control_dt
             if self.control_dt > self.dt or abs(n - round(n)) > 1e-9 * n:
                 raise ConfigError(
-                    f"{pre}control_dt: must divide dt ({self.dt}) into an integer number of "
-                    f"control periods (dt = n*control_dt, n >= 1), got {self.control_dt}")
+                    f"{pre}control_dt: dt ({self.dt}) must be an integer multiple of control_dt "
+                    f"(dt = n*control_dt, n >= 1), got control_dt = {self.control_dt} (n = {n:.6g});"
+                    f" give a dt that is a multiple of it, or control_dt too (null = dt)")
         if self.hard_speed_limit_deg_s < self.joint_speed_limit_deg_s:
             raise ConfigError(
                 f"{pre}hard_speed_limit_deg_s: must be >= joint_speed_limit_deg_s "
@@ -547,9 +559,11 @@ def load_model_config(source: str | Path | Mapping | ModelConfig | None = None) 
 
 
 def load_env_config(source: str | Path | Mapping | EnvConfig | None = None,
-                    **overrides: Any) -> EnvConfig:
-    """Env config from a YAML file or a mapping (missing keys: the :class:`EnvConfig`
-    defaults) plus keyword overrides."""
+                    defaults: Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
+    """Env config from a YAML file or a mapping plus keyword overrides; keys that neither
+    gives take ``defaults`` (a registered env version's settings, e.g. :data:`V0_ENV_SETTINGS`),
+    then the :class:`EnvConfig` defaults. A full :class:`EnvConfig` ``source`` ignores
+    ``defaults``."""
     if isinstance(source, EnvConfig):
         if not overrides:
             return source
@@ -560,6 +574,8 @@ def load_env_config(source: str | Path | Mapping | EnvConfig | None = None,
         data = dict(source)
     else:
         data = read_yaml(source, "env config")
+    if defaults and not isinstance(source, EnvConfig):
+        data = {**copy.deepcopy(dict(defaults)), **data}
     data.update(overrides)
     return from_dict(EnvConfig, data, "env")
 
@@ -587,9 +603,11 @@ def check_env_overrides(path: str, v: Any, reserved: tuple[str, ...] = ("law", "
 #: the YAML files generated from the dataclass defaults: path under configs/ -> (class, header)
 GENERATED_DEFAULTS: dict[str, tuple[str, str]] = {
     "env/default.yaml": ("flexbase_env.config:EnvConfig",
-                         "Defaults of FlexBase-v0 (flexbase_env.config.EnvConfig), generated by\n"
+                         "Defaults of FlexBase-v1 (flexbase_env.config.EnvConfig), generated by\n"
                          "`python -m flexbase.configs`: edit the dataclass, not this file.\n"
-                         "Any key can be given to gym.make / FlexBaseEnv as a keyword."),
+                         "Any key can be given to gym.make / FlexBaseEnv as a keyword.\n"
+                         "FlexBase-v0 differs in wrench_metric: joint, control_dt: null,\n"
+                         "substeps: 4 (flexbase_env.config.V0_ENV_SETTINGS)."),
     "maneuvers/random.yaml": ("flexbase_env.config:RandomManeuverConfig",
                               "Ranges of the seeded random-maneuver generator (uniform draws;\n"
                               "flexbase_env.config.RandomManeuverConfig), generated by\n"

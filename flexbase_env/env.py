@@ -1,4 +1,4 @@
-"""``FlexBase-v0``: choose the composite weight γ of a redundancy law online."""
+"""``FlexBase-v1`` (and ``FlexBase-v0``): choose the composite weight γ of a redundancy law online."""
 
 from __future__ import annotations
 
@@ -120,6 +120,7 @@ class FlexBaseEnv(gym.Env):
     | ``config`` | ``EnvConfig()`` (listed in ``configs/env/default.yaml``) | ``EnvConfig``, YAML path or mapping |
     | ``random_maneuver`` | ``RandomManeuverConfig()`` (``configs/maneuvers/random.yaml``) | ranges of the generator |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` |
+    | ``defaults`` | ``None`` | ``EnvConfig`` values for the keys neither ``config`` nor a keyword gives (``FlexBase-v0`` registers ``V0_ENV_SETTINGS`` here) |
     | ``**overrides`` | | any ``EnvConfig`` key, e.g. ``dt=0.005``, ``joint_speed_limit_deg_s=90`` |
 
     ``reset(options={"maneuver": ...})`` switches the maneuver for that episode.
@@ -136,6 +137,17 @@ class FlexBaseEnv(gym.Env):
       time separate from the decision period), ``wrench_metric`` / ``modal_mass`` (B⁺ metric),
       maneuver ``payload_inertia``; ``info`` gains ``tau_sq`` and ``thetad_peak``; ‖B‖ in the
       observation is the one of the B⁺ metric in use.
+    - v1: the defaults are the thesis reading (profile ``thesis``, docs/REPRODUCTION.md):
+      ``wrench_metric: modal`` with ``modal_mass: structure`` (B⁺ posed in the mass-normalised
+      modal coordinates of the base without the robot, eqs. 51, 82, 118–120, App. B),
+      ``control_dt = 0.001`` (the law's sampling time Δt of eqs. 103, 111, 117; γ still chosen
+      every ``dt = 0.01`` s, held over 10 control periods) and ``substeps = 1``. Why: it
+      reproduces 12 of the 20 findings of §6–§8 against 7 for the v0 settings, and the stability
+      finding of the fuzzy comparison (fixed γ 1e-5 unstable, 1e-2 and 5e-2 stable) holds at
+      23 of 30 seeded poses against 0. Observation, action, reward and episode length are
+      unchanged; ``dt`` must now be an integer multiple of ``control_dt`` (else a
+      ``ConfigError``). ``FlexBase-v0`` stays registered with its settings
+      (:data:`~flexbase_env.config.V0_ENV_SETTINGS`) and gives the same episodes as before.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -144,12 +156,13 @@ class FlexBaseEnv(gym.Env):
                  model: ModelConfig | str | Mapping | None = None,
                  config: EnvConfig | str | Mapping | None = None,
                  random_maneuver: RandomManeuverConfig | Mapping | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, defaults: Mapping[str, Any] | None = None,
+                 **overrides: Any) -> None:
         if law is not None:
             overrides["law"] = law
         if weighting is not None:
             overrides["weighting"] = weighting
-        self.config: EnvConfig = load_env_config(config, **overrides)
+        self.config: EnvConfig = load_env_config(config, defaults, **overrides)
         self.model_config: ModelConfig = load_model_config(model)
         self.random_config = load_random_config(random_maneuver)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
