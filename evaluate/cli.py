@@ -66,10 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
                                     "configs/profiles/ plus a robustness scan over seeded poses; "
                                     "write results/reproduce/findings.md.")
     rp.add_argument("--out", default="results/reproduce", help="output directory")
-    rp.add_argument("--profiles", nargs="+", metavar="NAME", help="profiles (default: defaults "
+    rp.add_argument("--profiles", nargs="+", metavar="NAME", help="profiles (default: v0 "
                     "thesis thesis_coupled thesis_fit)")
     rp.add_argument("--scan-profiles", nargs="*", metavar="NAME",
-                    help="profiles that get the robustness scan (default: defaults thesis)")
+                    help="profiles that get the robustness scan (default: v0 thesis)")
     rp.add_argument("--poses", type=int, default=30, help="poses of the robustness scan (default 30)")
     rp.add_argument("--pose-seed", type=int, default=2026, help="seed of the pose draw")
     rp.add_argument("--jobs", type=int, help="worker processes (default: all cores)")

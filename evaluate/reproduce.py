@@ -46,9 +46,11 @@ from .study import STUDY_LAWS, STUDY_WEIGHTINGS, THESIS_GAMMAS, fixed_name, stud
 from .supervisor_spec import BASELINE, ResolvedSupervisor, resolve_supervisor
 
 PROFILE_DIR = CONFIG_DIR / "profiles"
-DEFAULT_PROFILES: tuple[str, ...] = ("defaults", "thesis", "thesis_coupled", "thesis_fit")
+#: "defaults" (the package defaults, FlexBase-v1) equals "thesis" and is not run twice; "v0"
+#: is FlexBase-v0's settings (the defaults up to 0.1.0)
+DEFAULT_PROFILES: tuple[str, ...] = ("v0", "thesis", "thesis_coupled", "thesis_fit")
 #: profiles that get the robustness scan by default (the scan is the expensive part)
-DEFAULT_SCAN_PROFILES: tuple[str, ...] = ("defaults", "thesis")
+DEFAULT_SCAN_PROFILES: tuple[str, ...] = ("v0", "thesis")
 FUZZY_CASES: tuple[int, ...] = (1, 2, 3, 4)
 FUZZY_LIMITS: tuple[float, ...] = (145.0, 135.0, 90.0, 45.0)
 FUZZY_FIXED: tuple[float, ...] = (1e-5, 1e-2, 5e-2)
