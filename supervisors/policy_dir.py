@@ -89,7 +89,7 @@ class PolicyDir:
     def training(self) -> dict:
         """What ``config.yaml`` says about the training env: ``law``, ``weighting`` (None if not
         given) and ``norm_obs`` (False if not given); all None/False without a config."""
-        out = {"law": None, "weighting": None, "norm_obs": False}
+        out = {"law": None, "weighting": None, "norm_obs": False, "sampling": None}
         if not self.config.is_file():
             return out
         cfg = read_yaml(self.config, "training config")
@@ -97,12 +97,28 @@ class PolicyDir:
         norm = cfg.get("normalize") if isinstance(cfg.get("normalize"), dict) else {}
         out["law"], out["weighting"] = env.get("law"), env.get("weighting")
         out["norm_obs"] = bool(norm.get("norm_obs", False))
+        meta = cfg.get("meta") if isinstance(cfg.get("meta"), dict) else {}
+        if isinstance(meta.get("env_config"), dict):
+            out["sampling"] = training_sampling(meta["env_config"])
         return out
 
     def gamma_min(self) -> float | None:
         """``gamma_min`` of ``config.yaml`` (top level, or one level down as in
         ``env: {gamma_min: ...}``), None without a config or the key."""
         return gamma_min_from_config(self.config) if self.config.is_file() else None
+
+
+def training_sampling(env_config: dict) -> dict:
+    """``wrench_metric`` and the law's sampling time ``control_period`` (s) of a resolved
+    training env config (``meta.env_config`` of ``config.yaml``). A config written before these
+    options existed has neither key: it was trained with FlexBase-v0's joint metric and
+    control_dt = dt (:data:`~flexbase_env.config.V0_ENV_SETTINGS`)."""
+    from flexbase_env.config import V0_ENV_SETTINGS
+
+    metric = env_config.get("wrench_metric", V0_ENV_SETTINGS["wrench_metric"])
+    ctrl = env_config.get("control_dt", V0_ENV_SETTINGS["control_dt"])
+    period = ctrl if ctrl is not None else env_config.get("dt")
+    return {"wrench_metric": metric, "control_period": None if period is None else float(period)}
 
 
 def gamma_min_from_config(path: Path) -> float | None:

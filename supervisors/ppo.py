@@ -55,6 +55,9 @@ class PPOSupervisor(Supervisor):
             it from ``config.yaml``): running on another one warns (:meth:`check_env`).
         algo: ``"ppo"`` or ``"sac"`` (the class that loads ``model_path``; ``from_dir`` reads
             it from the run's ``config.yaml``).
+        trained_sampling: ``{"wrench_metric", "control_period"}`` of the training env, if known
+            (:meth:`from_dir` reads ``meta.env_config``; a config without the keys was trained
+            on FlexBase-v0's joint metric and control_dt = dt): running on others warns.
     """
 
     def __init__(
@@ -66,6 +69,7 @@ class PPOSupervisor(Supervisor):
         gamma_center: float | None = None,
         trained_on: tuple[str | None, str | None] | None = None,
         algo: str = "ppo",
+        trained_sampling: dict | None = None,
     ) -> None:
         model_path = Path(model_path)
         if not model_path.is_file():
@@ -89,7 +93,8 @@ class PPOSupervisor(Supervisor):
         self._map = self._make_mapping(gamma_mapping, self.gamma_min, self.gamma_center)
         self.gamma_mapping = gamma_mapping
         self.trained_on = trained_on
-        self._warned: set[tuple[str, str]] = set()
+        self.trained_sampling = trained_sampling
+        self._warned: set[tuple] = set()
 
     @staticmethod
     def _make_mapping(mapping: GammaMapping, gamma_min: float,
@@ -143,6 +148,7 @@ class PPOSupervisor(Supervisor):
                 f"true, so {files.model.name} expects normalised observations)")
         kwargs.setdefault("vecnormalize_path", files.vecnormalize)
         kwargs.setdefault("trained_on", (trained["law"], trained["weighting"]))
+        kwargs.setdefault("trained_sampling", trained["sampling"])
         gmin = run.gamma_min()
         if gmin is not None:
             kwargs.setdefault("gamma_min", gmin)
@@ -153,21 +159,35 @@ class PPOSupervisor(Supervisor):
         return cls(files.model, **kwargs)
 
     def check_env(self, env: Any) -> None:
-        """Warn (once per pair) if ``env`` runs another law or weighting than the policy was
-        trained on; :func:`flexbase_env.rollout.rollout` calls it at every episode."""
-        if not self.trained_on:
-            return
+        """Warn (once per setting) if ``env`` runs another law or weighting, B⁺ metric
+        (``wrench_metric``) or law sampling time (``control_dt``) than the policy was trained on;
+        :func:`flexbase_env.rollout.rollout` calls it at every episode."""
         cfg = getattr(getattr(env, "unwrapped", env), "config", None)
         if cfg is None:
             return
-        here = (cfg.law, cfg.weighting)
-        law, wgt = self.trained_on
-        if (law is not None and law != here[0]) or (wgt is not None and wgt != here[1]):
-            if here not in self._warned:
-                self._warned.add(here)
-                warnings.warn(f"PPO policy {self.model_path} was trained on law/weighting "
-                              f"{law}/{wgt} but runs on {here[0]}/{here[1]}", UserWarning,
-                              stacklevel=2)
+        if self.trained_on:
+            here = (cfg.law, cfg.weighting)
+            law, wgt = self.trained_on
+            if (law is not None and law != here[0]) or (wgt is not None and wgt != here[1]):
+                self._warn_once(here, f"PPO policy {self.model_path} was trained on law/weighting "
+                                      f"{law}/{wgt} but runs on {here[0]}/{here[1]}")
+        ts = self.trained_sampling
+        if ts:
+            metric, period = ts.get("wrench_metric"), ts.get("control_period")
+            if metric is not None and metric != cfg.wrench_metric:
+                self._warn_once(("wrench_metric", cfg.wrench_metric),
+                                f"PPO policy {self.model_path} was trained with wrench_metric "
+                                f"{metric} but runs with {cfg.wrench_metric}")
+            if period is not None and abs(period - cfg.control_period) > 1e-12 * period:
+                self._warn_once(("control_dt", cfg.control_period),
+                                f"PPO policy {self.model_path} was trained with the law sampled "
+                                f"every {period} s (control_dt) but runs with "
+                                f"{cfg.control_period} s")
+
+    def _warn_once(self, key: tuple, message: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            warnings.warn(message, UserWarning, stacklevel=3)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the policy saw them in training (float32)."""

@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flexbase_env.config import ModelConfig, load_env_config, load_model_config
+from flexbase_env.config import V0_ENV_SETTINGS, ModelConfig, load_env_config, load_model_config
 from flexbase_env.model import FlexBaseModel
 
 PAYLOAD_T = 1133.98  # kg, 2500 lb (trajectory T)
@@ -42,8 +42,11 @@ def model_config(com_fraction: float | None = None, gravity=None,
 
 
 def env_config(**kw):
-    """EnvConfig from configs/env/default.yaml with keyword overrides."""
-    return load_env_config(**kw)
+    """EnvConfig with FlexBase-v0's settings (B⁺ = Bᵀ/BᵀB, Δt of the law = dt, 4 RK4 sub-steps;
+    ``V0_ENV_SETTINGS``) and keyword overrides: the kernel tests below transcribe the laws and
+    the sampling in that form (Δt = dt, joint B⁺). The modal metric and ``control_dt`` have
+    their own tests against hand-derived cases and identities (test_fidelity.py)."""
+    return load_env_config(None, V0_ENV_SETTINGS, **kw)
 
 
 class IndependentChain:

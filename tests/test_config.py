@@ -253,24 +253,24 @@ def test_config_error_is_value_error():
 
 # ---------------------------------------------------------------------------- through the env
 def test_gym_make_negative_dt():
-    msg = expect(lambda: gym.make("FlexBase-v0", dt=-1), "env.dt", "[0.0001, 0.05]")
+    msg = expect(lambda: gym.make("FlexBase-v1", dt=-1), "env.dt", "[0.0001, 0.05]")
     assert "-1" in msg
 
 
 def test_gym_make_unknown_keyword():
-    expect(lambda: gym.make("FlexBase-v0", foo=1), "foo", "allowed keys")
+    expect(lambda: gym.make("FlexBase-v1", foo=1), "foo", "allowed keys")
 
 
 def test_gym_make_bad_law_weighting_maneuver():
-    expect(lambda: gym.make("FlexBase-v0", law="nope"), "env.law", "must be one of")
-    expect(lambda: gym.make("FlexBase-v0", weighting="W0"), "env.weighting", "must be one of")
-    expect(lambda: gym.make("FlexBase-v0", maneuver="X"), "maneuver", "'T'")
-    expect(lambda: gym.make("FlexBase-v0", maneuver={"payload_mass": -2.0, "d_m": [0.1, 0.0],
+    expect(lambda: gym.make("FlexBase-v1", law="nope"), "env.law", "must be one of")
+    expect(lambda: gym.make("FlexBase-v1", weighting="W0"), "env.weighting", "must be one of")
+    expect(lambda: gym.make("FlexBase-v1", maneuver="X"), "maneuver", "'T'")
+    expect(lambda: gym.make("FlexBase-v1", maneuver={"payload_mass": -2.0, "d_m": [0.1, 0.0],
                                                       "T_m": 3.0}),
            "maneuver.payload_mass", "[0.0, 30000.0]")
-    expect(lambda: gym.make("FlexBase-v0", model={**table2(), "damping_ratio": 1.0}),
+    expect(lambda: gym.make("FlexBase-v1", model={**table2(), "damping_ratio": 1.0}),
            "model.damping_ratio", "[0.0, 1.0)")
-    expect(lambda: gym.make("FlexBase-v0", config={"reward": {"energy_weight": "x"}}),
+    expect(lambda: gym.make("FlexBase-v1", config={"reward": {"energy_weight": "x"}}),
            "env.reward.energy_weight", "number")
 
 
@@ -386,7 +386,7 @@ def test_numpy_scalars_accepted():
                           reward={"baseline_subtract": np.bool_(True)})
     assert (cfg.dt, cfg.substeps, cfg.law, cfg.reward.baseline_subtract) == (0.005, 4, "gpm", True)
     assert type(cfg.substeps) is int and type(cfg.dt) is float
-    assert load_env_config(dt=np.float32(0.01)).dt == pytest.approx(0.01, rel=1e-7)
+    assert load_env_config(dt=np.float32(0.01), control_dt=None).dt == pytest.approx(0.01, rel=1e-7)
     env = gym.make("FlexBase-v0", dt=np.float32(0.01), substeps=np.int64(4))
     assert env.unwrapped.config.substeps == 4
     expect(lambda: load_env_config(substeps=np.float64(4.0)), "env.substeps", "integer")

@@ -10,8 +10,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env import observation as O
+from flexbase_env.config import V0_ENV_SETTINGS
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import command
 
@@ -60,7 +61,7 @@ def _unexpected(records):
 def test_gymnasium_env_checker():
     from gymnasium.utils.env_checker import check_env
 
-    env = gym.make("FlexBase-v0")
+    env = gym.make("FlexBase-v1")
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
@@ -70,7 +71,7 @@ def test_gymnasium_env_checker():
 def test_sb3_env_checker():
     from stable_baselines3.common.env_checker import check_env
 
-    env = gym.make("FlexBase-v0", maneuver="Y", law="gpm", weighting="W3")
+    env = gym.make("FlexBase-v1", maneuver="Y", law="gpm", weighting="W3")
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         check_env(env.unwrapped, warn=True)
@@ -80,7 +81,7 @@ def test_sb3_env_checker():
 # ---------------------------------------------------------------------------- construction
 @pytest.mark.parametrize("maneuver", ["T", "Y", "random", CUSTOM])
 def test_make_each_maneuver(maneuver):
-    env = gym.make("FlexBase-v0", maneuver=maneuver, law="rw_de", weighting="W1")
+    env = gym.make("FlexBase-v1", maneuver=maneuver, law="rw_de", weighting="W1")
     assert env.action_space == gym.spaces.Box(0.0, 1.0, (1,), np.float32)
     assert env.observation_space.shape == (O.OBS_DIM,)
     assert env.observation_space.dtype == np.float32
@@ -98,7 +99,7 @@ def test_make_each_maneuver(maneuver):
 
 
 def test_model_accessible_through_unwrapped():
-    env = gym.make("FlexBase-v0", maneuver="T")
+    env = gym.make("FlexBase-v1", maneuver="T")
     env.reset(seed=0)
     model = env.unwrapped.model
     assert model.mass_matrix(model.reference_configuration).shape == (5, 5)
@@ -106,7 +107,7 @@ def test_model_accessible_through_unwrapped():
 
 
 def test_make_vec_sync():
-    envs = gym.make_vec("FlexBase-v0", num_envs=2, vectorization_mode="sync")
+    envs = gym.make_vec("FlexBase-v1", num_envs=2, vectorization_mode="sync")
     obs, info = envs.reset(seed=[0, 1])
     assert obs.shape == (2, O.OBS_DIM) and obs.dtype == np.float32
     for _ in range(10):
@@ -123,13 +124,13 @@ def test_make_vec_sync():
 @pytest.mark.parametrize("maneuver", ["T", "random"])
 def test_seeded_determinism(maneuver):
     gammas = [0.0, 0.3, 1.0, 0.05, 0.7]
-    a = run(gym.make("FlexBase-v0", maneuver=maneuver), gammas, seed=123)
-    b = run(gym.make("FlexBase-v0", maneuver=maneuver), gammas, seed=123)
+    a = run(gym.make("FlexBase-v1", maneuver=maneuver), gammas, seed=123)
+    b = run(gym.make("FlexBase-v1", maneuver=maneuver), gammas, seed=123)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
     assert a[3]["maneuver"] == b[3]["maneuver"]
     # the same env reset again with the same seed repeats itself too
-    env = gym.make("FlexBase-v0", maneuver=maneuver)
+    env = gym.make("FlexBase-v1", maneuver=maneuver)
     c = run(env, gammas, seed=123)
     d = run(env, gammas, seed=123)
     np.testing.assert_array_equal(c[0], a[0])
@@ -137,7 +138,7 @@ def test_seeded_determinism(maneuver):
 
 
 def test_random_maneuver_seeds():
-    env = gym.make("FlexBase-v0", maneuver="random")
+    env = gym.make("FlexBase-v1", maneuver="random")
     drawn = []
     for seed in range(4):
         env.reset(seed=seed)
@@ -162,7 +163,7 @@ def test_random_maneuver_seeds():
     (CUSTOM, {"duration_factor": 3.0}, 600),
 ])
 def test_truncation_exactly_at_end_of_settling(maneuver, kw, n_expected):
-    env = gym.make("FlexBase-v0", maneuver=maneuver, law="gpm", weighting="W2", **kw)
+    env = gym.make("FlexBase-v1", maneuver=maneuver, law="gpm", weighting="W2", **kw)
     obs, rew, infos, info0, term, trunc = run(env, [0.5])
     assert trunc and not term
     assert len(rew) == n_expected == env.unwrapped.n_steps
@@ -173,7 +174,7 @@ def test_truncation_exactly_at_end_of_settling(maneuver, kw, n_expected):
 
 
 def test_reset_option_switches_maneuver():
-    env = gym.make("FlexBase-v0", maneuver="T")
+    env = gym.make("FlexBase-v1", maneuver="T")
     _, rew, *_ = run(env, [1.0], options={"maneuver": "Y"})
     assert env.unwrapped.maneuver.name == "Y" and len(rew) == 700
     _, rew, *_ = run(env, [1.0])
@@ -181,7 +182,7 @@ def test_reset_option_switches_maneuver():
 
 
 def test_termination_rw_de_tiny_gamma_on_T():
-    env = gym.make("FlexBase-v0", maneuver="T", law="rw_de", weighting="W1")
+    env = gym.make("FlexBase-v1", maneuver="T", law="rw_de", weighting="W1")
     obs, rew, infos, _, term, trunc = run(env, [1e-5])
     assert term and not trunc
     n = len(rew)
@@ -203,7 +204,7 @@ def test_termination_rw_de_tiny_gamma_on_T():
 # ---------------------------------------------------------------------------- info / obs
 @pytest.mark.parametrize("law,weighting", [("rw_de", "W1"), ("mm1", "W3"), ("baseline", "W2")])
 def test_info_keys_finite_and_obs_consistent(law, weighting):
-    env = gym.make("FlexBase-v0", maneuver="Y", law=law, weighting=weighting)
+    env = gym.make("FlexBase-v1", maneuver="Y", law=law, weighting=weighting)
     obs, rew, infos, info0, term, trunc = run(env, [0.0, 0.2, 1.0, 0.6])
     assert trunc
     uw = env.unwrapped
@@ -248,7 +249,7 @@ def test_info_keys_finite_and_obs_consistent(law, weighting):
 
 
 def test_speed_penalty_term():
-    env = gym.make("FlexBase-v0", maneuver="T", joint_speed_limit_deg_s=5.0)
+    env = gym.make("FlexBase-v1", maneuver="T", joint_speed_limit_deg_s=5.0)
     _, _, infos, *_ = run(env, [1.0])
     thd = np.deg2rad(5.0)
     w = env.unwrapped.config.reward.speed_weight
@@ -263,8 +264,8 @@ def test_speed_penalty_term():
 # ---------------------------------------------------------------------------- action
 @pytest.mark.parametrize("outside,inside", [(1.7, 1.0), (-0.3, 0.0), (1e9, 1.0)])
 def test_gamma_clipping(outside, inside):
-    a = run(gym.make("FlexBase-v0", maneuver="T", law="mm1"), [outside, 0.4])
-    b = run(gym.make("FlexBase-v0", maneuver="T", law="mm1"), [inside, 0.4])
+    a = run(gym.make("FlexBase-v1", maneuver="T", law="mm1"), [outside, 0.4])
+    b = run(gym.make("FlexBase-v1", maneuver="T", law="mm1"), [inside, 0.4])
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
     assert a[2][0]["gamma"] == inside
@@ -273,7 +274,7 @@ def test_gamma_clipping(outside, inside):
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 def test_non_finite_action_raises(bad):
-    env = gym.make("FlexBase-v0")
+    env = gym.make("FlexBase-v1")
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"γ|action"):
         env.unwrapped.step(np.array([bad], np.float32))
@@ -305,12 +306,12 @@ def test_step_before_reset_raises():
     with pytest.raises(RuntimeError, match="reset"):
         FlexBaseEnv().step(act(0.5))
     with pytest.raises((RuntimeError, gym.error.ResetNeeded)):
-        gym.make("FlexBase-v0").step(act(0.5))
+        gym.make("FlexBase-v1").step(act(0.5))
 
 
 # ---------------------------------------------------------------------------- render
 def test_render_rgb_array():
-    env = gym.make("FlexBase-v0", maneuver="Y", render_mode="rgb_array")
+    env = gym.make("FlexBase-v1", maneuver="Y", render_mode="rgb_array")
     env.reset(seed=0)
     f0 = env.render()
     assert isinstance(f0, np.ndarray) and f0.dtype == np.uint8
@@ -335,8 +336,8 @@ def test_render_mode_validation():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gymnasium's own "not in render_modes" warning
         with pytest.raises(ValueError, match="render_mode"):
-            gym.make("FlexBase-v0", render_mode="ansi")
-    env = gym.make("FlexBase-v0")
+            gym.make("FlexBase-v1", render_mode="ansi")
+    env = gym.make("FlexBase-v1")
     env.reset(seed=0)
     assert env.unwrapped.render() is None  # no render mode: nothing drawn
     env.step(act(0.5))
@@ -347,8 +348,11 @@ def test_non_finite_termination_info_finite():
     """RPA-DE at γ = 0 on T (pure base control, unstable) with the hard speed limit raised
     diverges: the step ends with ``non_finite`` and the state is restored to the last finite one.
     Observation, reward AND the numeric info entries must then describe that finite state (no
-    NaN/inf anywhere). (An unreachable maneuver, used before, is now rejected at construction.)"""
-    env = FlexBaseEnv(maneuver="T", law="rpa_de", weighting="W2", hard_speed_limit_deg_s=1e5)
+    NaN/inf anywhere). (An unreachable maneuver, used before, is now rejected at construction.)
+    The divergence to a non-finite state is FlexBase-v0's (at control_dt = 1 ms the joint speed
+    passes even 1e5 °/s first), so the v0 settings are pinned."""
+    env = FlexBaseEnv(maneuver="T", law="rpa_de", weighting="W2", hard_speed_limit_deg_s=1e5,
+                      defaults=V0_ENV_SETTINGS)
     obs, rew, infos, info0, term, trunc = run(env, [0.0])
     last = infos[-1]
     assert term and last["termination_reason"] == "non_finite"
@@ -368,7 +372,7 @@ def test_baseline_subtracted_reward_is_zero_for_the_baseline_and_shifts_by_a_con
     import gymnasium as gym
 
     sub = {"reward": {"baseline_subtract": True}}
-    env = gym.make("FlexBase-v0", maneuver="Y", law="baseline", config=sub)
+    env = gym.make("FlexBase-v1", maneuver="Y", law="baseline", config=sub)
     env.reset(seed=0)
     terms = []
     while True:
@@ -380,7 +384,7 @@ def test_baseline_subtracted_reward_is_zero_for_the_baseline_and_shifts_by_a_con
     np.testing.assert_array_equal(terms, 0.0)
 
     def energy_return(config, gamma):
-        e = gym.make("FlexBase-v0", maneuver="Y", law="gpm", weighting="W1", config=config)
+        e = gym.make("FlexBase-v1", maneuver="Y", law="gpm", weighting="W1", config=config)
         e.reset(seed=0)
         total = 0.0
         while True:
@@ -400,7 +404,7 @@ def test_random_maneuvers_are_the_envs_draws_after_a_seeded_reset():
     set: it must equal what a ``maneuver="random"`` env plays after ``reset(seed=seed)``."""
     from flexbase_env.maneuver import random_maneuvers
 
-    env = gym.make("FlexBase-v0", maneuver="random")
+    env = gym.make("FlexBase-v1", maneuver="random")
     played = []
     for i in range(4):
         env.reset(seed=123 if i == 0 else None)

@@ -96,7 +96,7 @@ def test_episode_too_few_samples_rejected():
 def test_episode_too_long_rejected_before_allocating():
     # 100 · 600 s at 1e-4 s would be 6e8 steps (86 GB of baseline history)
     with pytest.raises(ConfigError, match=r"steps") as e:
-        FlexBaseEnv(maneuver={**T, "T_m": 600.0}, dt=1e-4, duration_factor=100.0)
+        FlexBaseEnv(maneuver={**T, "T_m": 600.0}, dt=1e-4, control_dt=None, duration_factor=100.0)
     assert str(MAX_EPISODE_STEPS) in str(e.value)
 
 

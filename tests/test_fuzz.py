@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from flexbase_env import LAWS, WEIGHTINGS, ConfigError
-from flexbase_env.config import PAYLOAD_MAX, T_M_MIN
+from flexbase_env.config import PAYLOAD_MAX, T_M_MIN, V0_ENV_SETTINGS
 from flexbase_env.env import MIN_MANEUVER_STEPS, FlexBaseEnv
 from flexbase_env.maneuver import path_reachable, robot_reach
 from flexbase_env.model import FlexBaseModel
@@ -66,11 +66,17 @@ def maneuvers(draw):
 @given(maneuver=maneuvers(), law=st.sampled_from(LAWS), weighting=st.sampled_from(WEIGHTINGS),
        gammas=st.lists(gamma_values, min_size=1, max_size=40),
        hold=st.integers(1, 20), hard_limit=st.sampled_from([360.0, 720.0, 1e5]),
-       dt=st.one_of(st.sampled_from([0.01, *DT_RANGE]), st.floats(*DT_RANGE)))
-def test_no_nan_or_inf_ever(maneuver, law, weighting, gammas, hold, hard_limit, dt):
+       dt=st.one_of(st.sampled_from([0.01, *DT_RANGE]), st.floats(*DT_RANGE),
+                    st.integers(1, 50).map(lambda n: n * 1e-3)),
+       v0=st.booleans())
+def test_no_nan_or_inf_ever(maneuver, law, weighting, gammas, hold, hard_limit, dt, v0):
     assume(maneuver["T_m"] / dt >= MIN_MANEUVER_STEPS)
+    # FlexBase-v1's control_dt = 1 ms where dt is a multiple of it, else the law sampled at dt
+    n = dt / 1e-3
+    ctrl = {} if n >= 1 and abs(n - round(n)) <= 1e-9 * n else {"control_dt": None}
     env = FlexBaseEnv(maneuver=maneuver, law=law, weighting=weighting, duration_factor=1.0,
-                      hard_speed_limit_deg_s=hard_limit, dt=dt)
+                      hard_speed_limit_deg_s=hard_limit, dt=dt,
+                      defaults=V0_ENV_SETTINGS if v0 else None, **ctrl)
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and np.all(np.isfinite(obs))
     assert np.isfinite(info["baseline_mean_energy"]) and info["baseline_mean_energy"] > 0

@@ -9,6 +9,7 @@ import warnings
 import pytest
 import yaml
 
+from flexbase_env.config import V0_ENV_SETTINGS
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.rollout import rollout
 from flexbase.supervisors import PPOSupervisor, make_supervisor
@@ -79,3 +80,37 @@ def test_matching_law_and_weighting_does_not_warn(tmp_path, run):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rollout(env, sup)
+
+
+def _with_meta(env_config: dict) -> dict:
+    return {**CFG, "meta": {"env_config": {"law": "rw_de", "weighting": "W1", "dt": 0.01,
+                                           **env_config}}}
+
+
+@pytest.mark.parametrize("meta,env_kw,expect", [
+    ({}, {}, ["wrench_metric joint", "0.01 s"]),  # before the options: v0's joint, control_dt = dt
+    ({"wrench_metric": "modal", "control_dt": 0.001}, {"wrench_metric": "joint"},
+     ["wrench_metric modal"]),
+    ({"wrench_metric": "modal", "control_dt": 0.001}, {"control_dt": 0.002}, ["0.001 s"]),
+])
+def test_sampling_or_metric_mismatch_warns(tmp_path, run, meta, env_kw, expect):
+    sup = PPOSupervisor.from_dir(_copy(run, tmp_path / "r", _with_meta(meta)))
+    env = FlexBaseEnv(maneuver="T", duration_factor=1.0, **env_kw)
+    with pytest.warns(UserWarning) as rec:
+        rollout(env, sup)
+    msgs = " | ".join(str(r.message) for r in rec)
+    assert all(e in msgs for e in expect), msgs
+    assert len(rec) == len(expect)
+
+
+def test_matching_sampling_and_metric_do_not_warn(tmp_path, run):
+    sup = PPOSupervisor.from_dir(_copy(run, tmp_path / "r", _with_meta({})))  # trained on v0
+    env = FlexBaseEnv(maneuver="T", duration_factor=1.0, defaults=V0_ENV_SETTINGS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rollout(env, sup)
+
+
+def test_shipped_policy_knows_it_was_trained_on_v0():
+    sup = make_supervisor("ppo")
+    assert sup.trained_sampling == {"wrench_metric": "joint", "control_period": 0.01}

@@ -62,7 +62,8 @@ def test_all_unstable_aggregate_is_nan():
 
 
 def test_rollout_control_effort_covers_the_maneuver_only():
-    """CE of a rollout = mean τᵀτ of the T_m/dt steps of the maneuver (eq. 125)."""
+    """CE of a rollout = mean τᵀτ of the T_m/dt steps of the maneuver (eq. 125); v0 (one control
+    period per step), where τ of the step is the τ of its only control period."""
     env = gym.make("FlexBase-v0", maneuver="T", law="gpm")
     rec = rollout(env, FixedGamma(0.5))
     m = episode_metrics(rec)

@@ -31,7 +31,7 @@ def test_fuzzy_on_a_batch_equals_single_rollouts():
     sup = FuzzySupervisor.from_case("case3")
     recs = rollout_batch(sup, 4, maneuver=maneuvers, law=laws, seed=5)
     for i, (m, law) in enumerate(zip(maneuvers, laws)):
-        env = gym.make("FlexBase-v0", maneuver=m, law=law)
+        env = gym.make("FlexBase-v1", maneuver=m, law=law)
         _same(recs[i], rollout(env, sup, seed=5 + i))
 
 
@@ -42,7 +42,7 @@ def test_per_env_fixed_gammas_with_unstable_runs():
     assert recs[0].termination_reason and not recs[3].termination_reason  # ends differ
     assert len(recs[0].t) < len(recs[3].t)
     for g, rec in zip(gammas, recs):
-        _same(rec, rollout(gym.make("FlexBase-v0", maneuver="T"), FixedGamma(g)))
+        _same(rec, rollout(gym.make("FlexBase-v1", maneuver="T"), FixedGamma(g)))
     with pytest.raises(ValueError, match="supervisor"):
         rollout_batch(sups[:2], 4)
 

@@ -19,7 +19,7 @@ SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
 
 def test_adapter_equals_dummy_vec_env_of_single_envs():
     laws = ["rw_de", "gpm", "rpa_de", "mm1"]
-    ref = DummyVecEnv([functools.partial(gym.make, "FlexBase-v0", law=law, maneuver=SHORT)
+    ref = DummyVecEnv([functools.partial(gym.make, "FlexBase-v1", law=law, maneuver=SHORT)
                        for law in laws])
     vec = FlexBaseSB3VecEnv(4, law=laws, maneuver=SHORT)
     ref.seed(3)

@@ -429,7 +429,7 @@ def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
     from flexbase_env.rollout import rollout
     from flexbase.supervisors import PPOSupervisor
 
-    direct = episode_metrics(rollout(gym.make("FlexBase-v0", maneuver="T", **env),
+    direct = episode_metrics(rollout(gym.make("FlexBase-v1", maneuver="T", **env),
                                      PPOSupervisor.from_dir(run)))
     assert ppo["n_steps"] == direct.n_steps
     assert ppo["Ef_integral"] == pytest.approx(direct.Ef_integral, rel=1e-12)

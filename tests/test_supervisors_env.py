@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env.observation import GAMMA_PREV, OBS_DIM
 from flexbase.supervisors import FuzzySupervisor, Supervisor, available_supervisors, make_supervisor
 
@@ -21,7 +21,7 @@ ENV_KWARGS = {"maneuver": "T", "law": "rw_de", "weighting": "W1"}
 
 def make_env() -> gym.Env:
     try:
-        return gym.make("FlexBase-v0", **ENV_KWARGS)
+        return gym.make("FlexBase-v1", **ENV_KWARGS)
     except gym.error.NameNotFound as exc:
         pytest.skip(f"FlexBase-v0 is not registered yet ({exc})")
 
@@ -138,7 +138,7 @@ def test_evaluate_policy_vectorised_fuzzy():
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     make_env().close()  # skip early if not registered
-    venv = DummyVecEnv([lambda: Monitor(gym.make("FlexBase-v0", **ENV_KWARGS)) for _ in range(2)])
+    venv = DummyVecEnv([lambda: Monitor(gym.make("FlexBase-v1", **ENV_KWARGS)) for _ in range(2)])
     rewards, lengths = evaluate_policy(make_supervisor("fuzzy_case4"), venv, n_eval_episodes=2,
                                        return_episode_rewards=True)
     venv.close()

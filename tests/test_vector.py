@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env.laws import LAWS, WEIGHTINGS
 from flexbase_env.vector import FlexBaseVectorEnv
 
@@ -19,7 +19,7 @@ SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
 
 
 def _sync(kwargs: list[dict], mode: AutoresetMode) -> SyncVectorEnv:
-    return SyncVectorEnv([functools.partial(gym.make, "FlexBase-v0", **kw) for kw in kwargs],
+    return SyncVectorEnv([functools.partial(gym.make, "FlexBase-v1", **kw) for kw in kwargs],
                          autoreset_mode=mode)
 
 
@@ -146,12 +146,12 @@ def test_parallel_kernel_and_disabled_autoreset_with_reset_mask():
 
 
 def test_make_vec_entry_point_spaces_and_render():
-    envs = gym.make_vec("FlexBase-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    envs = gym.make_vec("FlexBase-v1", num_envs=3, vectorization_mode="vector_entry_point",
                         render_mode="rgb_array", maneuver="Y")
     assert isinstance(envs.unwrapped, FlexBaseVectorEnv)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert envs.action_space.shape == (3, 1) and envs.observation_space.shape == (3, 19)
-    single = gym.make("FlexBase-v0", render_mode="rgb_array", maneuver="Y")
+    single = gym.make("FlexBase-v1", render_mode="rgb_array", maneuver="Y")
     obs, _ = envs.reset(seed=0)
     single.reset(seed=0)
     for _ in range(5):
