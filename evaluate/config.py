@@ -66,7 +66,7 @@ class EvaluateConfig:
     weightings: tuple[str, ...] = setting(("W1",), nonempty=True, choices=WEIGHTINGS,
                                           doc=" | ".join(WEIGHTINGS))
     env: Any = setting(default_factory=dict, check=_env,
-                       doc="FlexBase-v0 overrides (any env config key but law/weighting)")
+                       doc="FlexBase-v1 overrides (any env config key but law/weighting)")
     random_seed: int = setting(EVALUATION_SEED, 0,
                                doc="seed of random:N (reserved for evaluation: training uses "
                                    "other seeds)")

@@ -6,7 +6,7 @@ with another distribution's top-level package (Hugging Face's ``evaluate``, a pr
 :mod:`flexbase.train`, ``evaluate/`` is :mod:`flexbase.evaluate`, ``configs/`` is
 :mod:`flexbase.configs` (``[tool.setuptools.package-dir]`` in ``pyproject.toml``). The simulator
 and the Gymnasium environment stay :mod:`flexbase_env` (``import flexbase_env`` registers
-``FlexBase-v0``; it imports neither torch nor stable-baselines3).
+``FlexBase-v1``; it imports neither torch nor stable-baselines3).
 """
 
 from importlib.metadata import PackageNotFoundError, version

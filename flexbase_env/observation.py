@@ -1,4 +1,4 @@
-"""Observation layout of ``FlexBase-v0`` (one flat float32 vector).
+"""Observation layout of ``FlexBase-v1`` (one flat float32 vector).
 
 Every entry is a quantity the controller can measure *now*; nothing about the future of
 the maneuver is included (the thesis' "operator" assumption, §4.2).

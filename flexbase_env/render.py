@@ -1,4 +1,4 @@
-"""``rgb_array`` rendering of ``FlexBase-v0`` with matplotlib's Agg canvas (no pyplot state).
+"""``rgb_array`` rendering of ``FlexBase-v1`` with matplotlib's Agg canvas (no pyplot state).
 
 :func:`render_rgb` draws two panels of the current state:
 
@@ -111,7 +111,7 @@ def _build(env) -> _Renderer:
                                          zorder=7)
         art[name + "_payload"], = ax.plot([], [], "o", color=PAYLOAD_COLOUR, mec="k", mew=0.8,
                                           alpha=0.8, zorder=4, label="payload (size ∝ mass)")
-    ax_c.set_title("FlexBase-v0: chain (inertial frame)", fontsize=10)
+    ax_c.set_title("FlexBase: chain (inertial frame)", fontsize=10)
     ax_z.set_title("robot workspace", fontsize=10)
     ax_z.legend(loc="lower left", fontsize=7, framealpha=0.8)
     art["text"] = ax_c.text(0.02, 0.98, "", transform=ax_c.transAxes, va="top", ha="left",

@@ -218,7 +218,7 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
 
 @njit(cache=True, nogil=True)
 def advance(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs):
-    """One ``FlexBase-v0`` step: :func:`step` from sample k, then, on a non-finite state, restore
+    """One ``FlexBase-v1`` step: :func:`step` from sample k, then, on a non-finite state, restore
     the last finite state and its readings (keeping what is finite of this step), then the
     observation. x_prev, diag_prev receive the state and diagnostics before the step. Returns
     the status. The single env and the batched kernels below both call this."""

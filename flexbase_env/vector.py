@@ -1,7 +1,7 @@
-"""``FlexBase-v0`` as a native batched Gymnasium vector env: one state array for N envs, one
+"""``FlexBase-v1`` as a native batched Gymnasium vector env: one state array for N envs, one
 compiled kernel call per step.
 
-    envs = gymnasium.make_vec("FlexBase-v0", num_envs=256, vectorization_mode="vector_entry_point",
+    envs = gymnasium.make_vec("FlexBase-v1", num_envs=256, vectorization_mode="vector_entry_point",
                               law=["rw_de", "gpm"] * 128, maneuver="random")
 
 The physics is the single env's: the batched kernel :func:`flexbase_env.simulator.advance_batch`
@@ -35,7 +35,7 @@ PER_ENV_ARGS = ("maneuver", "law", "weighting", "model", "config", "random_maneu
 
 
 class FlexBaseVectorEnv(VectorEnv):
-    """N ``FlexBase-v0`` envs stepped by one compiled call (see the module docstring).
+    """N ``FlexBase-v1`` envs stepped by one compiled call (see the module docstring).
 
     Arguments are those of :class:`~flexbase_env.env.FlexBaseEnv`; a *list* of ``num_envs``
     values gives one value per env (``maneuver``, ``law``, ``weighting``, ``model``, ``config``,

@@ -1,4 +1,4 @@
-"""flexbase: train RL baselines (SB3 PPO) that choose γ on ``FlexBase-v0``.
+"""flexbase: train RL baselines (SB3 PPO) that choose γ on ``FlexBase-v1``.
 
 * :mod:`flexbase.train.wrappers` – :class:`LogGammaAction`, :class:`ManeuverMix`, :class:`ManeuverCycle`;
 * :mod:`flexbase.train.config` – the validated training YAML (``configs/train/*.yaml``);

@@ -1,4 +1,4 @@
-"""``flexbase-train`` / ``python -m flexbase.train``: train PPO on FlexBase-v0 from a YAML config.
+"""``flexbase-train`` / ``python -m flexbase.train``: train PPO on FlexBase-v1 from a YAML config.
 
 Examples::
 

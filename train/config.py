@@ -167,7 +167,7 @@ class SACConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """PPO on FlexBase-v0 (rl-zoo style hyperparameters plus the env section)."""
+    """PPO on FlexBase-v1 (rl-zoo style hyperparameters plus the env section)."""
 
     _IGNORED_KEYS = ("meta",)  # written by the trainer into the run's config.yaml
 

@@ -1,4 +1,4 @@
-"""Train SB3 PPO on ``FlexBase-v0`` (γ chosen on a log scale) from a validated config.
+"""Train SB3 PPO on ``FlexBase-v1`` (γ chosen on a log scale) from a validated config.
 
 Output directory (``out``)::
 
@@ -35,7 +35,7 @@ from typing import Any, Callable
 import gymnasium as gym
 import numpy as np
 
-import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env.config import to_dict, write_yaml
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set

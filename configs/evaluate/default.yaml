@@ -8,7 +8,7 @@ supervisors: [fixed_1e-5, fixed_1e-2, fixed_5e-2, fuzzy_case1, fuzzy_case2, fuzz
 maneuvers: [T, Y]      # T, Y, random:N (N seeded random maneuvers) or a maneuver mapping
 laws: [rw_de]          # gpm | mm1 | rpa_de | rw_de (the baseline is always run)
 weightings: [W1]       # W1 | W2 | W3
-env: {}                # FlexBase-v0 overrides (any env config key but law/weighting)
+env: {}                # FlexBase-v1 overrides (any env config key but law/weighting)
 random_seed: 2026      # seed of random:N (reserved for evaluation: training uses other seeds)
 jobs: null             # worker processes; null = os.cpu_count(), 1 = in-process
 out: results/evaluate  # output directory (relative to the current directory)
