@@ -1,16 +1,16 @@
-"""Benchmark of ``FlexBase-v0``. A script that prints numbers, not a test::
+"""Benchmark of ``FlexBase-v1`` and ``FlexBase-v0``. A script that prints numbers, not a test::
 
     python benchmarks/bench_env.py [--steps 10000] [--repeats 5] [--no-study]
 
 Prints, measured in one run on this machine:
 
 1. env steps per second through ``gymnasium.make`` (default arguments, wrappers included, a
-   fixed action, resets counted in the timed loop) of ``FlexBase-v0`` (fixed γ = 0.5), of
+   fixed action, resets counted in the timed loop) of ``FlexBase-v1`` and ``FlexBase-v0`` (fixed γ = 0.5), of
    ``Pendulum-v1`` and of MuJoCo ``Reacher-v5`` (when ``mujoco`` is importable); best and median
    over the repeats (interleaved across the envs, so that the machine's load affects all alike),
-   and the ratios FlexBase/Reacher and FlexBase/Pendulum;
+   and the ratios FlexBase/Reacher and FlexBase/Pendulum per version;
 2. steps per second of the raw compiled kernel, :func:`flexbase_env.simulator.run_episode`
-   (whole episodes at fixed γ, no Python per step);
+   (whole episodes at fixed γ, no Python per step), for the v1 and the v0 settings;
 3. the wall time of the full fixed-weight study (baseline + 4 laws × 10 γ × 3 W × 2 maneuvers),
    ``flexbase.evaluate.study.run_study(out_dir=None, jobs=None)``, in a fresh interpreter so that start-up
    and the loading of numba's cache are counted ("study: not available" if it is not importable).
@@ -66,13 +66,15 @@ def env_steps_per_second(envs: dict, steps: int, repeats: int) -> dict[str, list
     return {name: t.rates for name, t in timed.items()}
 
 
-def kernel_steps_per_second(steps: int, repeats: int, gamma: float = 0.5) -> tuple[list[float], int]:
-    """steps/s of :func:`run_episode` on maneuver T with the default law (whole episodes)."""
+def kernel_steps_per_second(steps: int, repeats: int, gamma: float = 0.5,
+                            defaults: dict | None = None) -> tuple[list[float], int]:
+    """steps/s of :func:`run_episode` on maneuver T with the default law (whole episodes);
+    ``defaults``: the version's settings (None: v1, ``V0_ENV_SETTINGS``: v0)."""
     from flexbase_env.env import FlexBaseEnv
     from flexbase_env.params import N_DIAG
     from flexbase_env.simulator import run_episode
 
-    env = FlexBaseEnv()
+    env = FlexBaseEnv(defaults=defaults)
     env.reset(seed=0)
     prm, n = env.prm, env.n_steps
     x0 = np.concatenate([env.model.reference_configuration, np.zeros(5)])
@@ -142,14 +144,15 @@ def main(argv=None) -> None:
 
     import gymnasium as gym
 
-    import flexbase_env  # noqa: F401  (registers FlexBase-v0)
+    import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 
     print(f"python {platform.python_version()}, numpy {np.__version__}, gymnasium {gym.__version__}, "
           f"flexbase_env {flexbase_env.__version__}; {platform.machine()}, "
           f"{os.cpu_count()} CPUs visible")
     print(f"env steps/s through gymnasium.make (default args, fixed action, resets counted), "
           f"{args.repeats} x {args.steps} steps:")
-    envs = {"FlexBase-v0": ("FlexBase-v0", [0.5]), "Pendulum-v1": ("Pendulum-v1", [0.0])}
+    envs = {"FlexBase-v1": ("FlexBase-v1", [0.5]), "FlexBase-v0": ("FlexBase-v0", [0.5]),
+            "Pendulum-v1": ("Pendulum-v1", [0.0])}
     mj = None
     try:
         import mujoco as mj
@@ -157,23 +160,32 @@ def main(argv=None) -> None:
         envs["Reacher-v5"] = ("Reacher-v5", [0.0, 0.0])
     except ImportError:
         pass
-    res = env_steps_per_second(envs, args.steps, args.repeats)
-    print(f"  {'FlexBase-v0 (γ=0.5)':<22} {fmt(res['FlexBase-v0'])}")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium: "v0 is out of date"
+        res = env_steps_per_second(envs, args.steps, args.repeats)
+    for version in ("FlexBase-v1", "FlexBase-v0"):
+        print(f"  {version + ' (γ=0.5)':<22} {fmt(res[version])}")
     print(f"  {'Pendulum-v1':<22} {fmt(res['Pendulum-v1'])}")
     if mj is not None:
         print(f"  {'Reacher-v5':<22} {fmt(res['Reacher-v5'])}  (mujoco {mj.__version__})")
     else:
         print("  Reacher-v5             not available (mujoco not importable)")
-    fb = res["FlexBase-v0"]
-    for other in ("Reacher-v5", "Pendulum-v1"):
-        if other in res:
-            o = res[other]
-            print(f"ratio FlexBase/{other.split('-')[0]}: best {max(fb) / max(o):.2f}, "
-                  f"median {statistics.median(fb) / statistics.median(o):.2f}")
+    for version in ("FlexBase-v1", "FlexBase-v0"):
+        fb = res[version]
+        for other in ("Reacher-v5", "Pendulum-v1"):
+            if other in res:
+                o = res[other]
+                print(f"ratio {version}/{other.split('-')[0]}: best {max(fb) / max(o):.2f}, "
+                      f"median {statistics.median(fb) / statistics.median(o):.2f}")
 
-    rates, n = kernel_steps_per_second(max(args.steps, 20000), args.repeats)
-    print(f"raw kernel simulator.run_episode (maneuver T, rw_de/W1, γ=0.5, {n}-step episodes): "
-          f"{fmt(rates)} steps/s")
+    from flexbase_env.config import V0_ENV_SETTINGS
+
+    for version, defaults in (("v1", None), ("v0", V0_ENV_SETTINGS)):
+        rates, n = kernel_steps_per_second(max(args.steps, 20000), args.repeats, defaults=defaults)
+        print(f"raw kernel simulator.run_episode, {version} settings (maneuver T, rw_de/W1, γ=0.5, "
+              f"{n}-step episodes): {fmt(rates)} steps/s")
     if args.no_study:
         print("study: skipped (--no-study)")
     else:

@@ -8,7 +8,7 @@ through the harness (parallel, cached under results/table6_fit/). Too slow for t
 ``flexbase reproduce`` (≈ 32 fuzzy episodes per pose and profile), so its output is committed
 as ``benchmarks/data/table6_fit.json`` and cited in docs/REPRODUCTION.md.
 
-    python benchmarks/table6_fit.py [--poses 30] [--profiles defaults thesis] [--jobs 2]
+    python benchmarks/table6_fit.py [--poses 30] [--profiles v0 thesis] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--poses", type=int, default=30)
     ap.add_argument("--pose-seed", type=int, default=2026)
-    ap.add_argument("--profiles", nargs="+", default=["defaults", "thesis"])
+    ap.add_argument("--profiles", nargs="+", default=["v0", "thesis"])
     ap.add_argument("--jobs", type=int)
     ap.add_argument("--out", default="results/table6_fit")
     ap.add_argument("--data", default=str(Path(__file__).parent / "data" / "table6_fit.json"))
