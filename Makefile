@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 TRAIN_CONFIG ?= configs/train/ppo.yaml
 TRAIN_OUT ?= runs/ppo_rw_de_W1
 
-.PHONY: run test bench study reproduce train clean
+.PHONY: lint run test bench study reproduce train clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ train: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/flexbase reproduce
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 test: $(STAMP)
 	$(PY) -m pytest -q

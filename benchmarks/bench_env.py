@@ -56,7 +56,9 @@ def env_steps_per_second(envs: dict, steps: int, repeats: int) -> dict[str, list
     """steps/s of ``repeats`` timed loops of ``steps`` steps per env (reset when an episode ends,
     the reset time included). The repeats are interleaved across the envs so that a change of
     machine load during the run affects all of them alike (the ratios are what matter)."""
-    timed = {name: _Timed(env_id, action, min(steps, 2000)) for name, (env_id, action) in envs.items()}
+    timed = {
+        name: _Timed(env_id, action, min(steps, 2000)) for name, (env_id, action) in envs.items()
+    }
     for r in range(repeats):
         for t in timed.values():
             t.env.reset(seed=r)
@@ -66,8 +68,9 @@ def env_steps_per_second(envs: dict, steps: int, repeats: int) -> dict[str, list
     return {name: t.rates for name, t in timed.items()}
 
 
-def kernel_steps_per_second(steps: int, repeats: int, gamma: float = 0.5,
-                            defaults: dict | None = None) -> tuple[list[float], int]:
+def kernel_steps_per_second(
+    steps: int, repeats: int, gamma: float = 0.5, defaults: dict | None = None
+) -> tuple[list[float], int]:
     """steps/s of :func:`run_episode` on maneuver T with the default law (whole episodes);
     ``defaults``: the version's settings (None: v1, ``V0_ENV_SETTINGS``: v0)."""
     from flexbase_env.env import FlexBaseEnv
@@ -116,8 +119,13 @@ print(f"RESULT import_s={t1 - t0:.3f} run_s={t2 - t1:.3f} rows={n}")
 def study_wall_time(timeout: float = 600.0) -> str:
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run([sys.executable, "-c", STUDY_CODE], capture_output=True, text=True,
-                              timeout=timeout, cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        proc = subprocess.run(
+            [sys.executable, "-c", STUDY_CODE],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+        )
     except subprocess.TimeoutExpired:
         return f"study: timed out after {timeout:.0f} s"
     wall = time.perf_counter() - t0
@@ -125,10 +133,12 @@ def study_wall_time(timeout: float = 600.0) -> str:
         return "study: not available (" + proc.stdout.strip().removeprefix("IMPORT-ERROR ") + ")"
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        return "study: failed (exit %d): %s" % (proc.returncode, " | ".join(tail))
+        return f"study: failed (exit {proc.returncode}): {' | '.join(tail)}"
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")), "RESULT ?")
-    return (f"study: {wall:.2f} s wall in a fresh interpreter (start-up, imports and numba cache "
-            f"included; {line.removeprefix('RESULT ').strip()})")
+    return (
+        f"study: {wall:.2f} s wall in a fresh interpreter (start-up, imports and numba cache "
+        f"included; {line.removeprefix('RESULT ').strip()})"
+    )
 
 
 def fmt(rates: list[float]) -> str:
@@ -146,13 +156,20 @@ def main(argv=None) -> None:
 
     import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 
-    print(f"python {platform.python_version()}, numpy {np.__version__}, gymnasium {gym.__version__}, "
-          f"flexbase_env {flexbase_env.__version__}; {platform.machine()}, "
-          f"{os.cpu_count()} CPUs visible")
-    print(f"env steps/s through gymnasium.make (default args, fixed action, resets counted), "
-          f"{args.repeats} x {args.steps} steps:")
-    envs = {"FlexBase-v1": ("FlexBase-v1", [0.5]), "FlexBase-v0": ("FlexBase-v0", [0.5]),
-            "Pendulum-v1": ("Pendulum-v1", [0.0])}
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, gymnasium {gym.__version__}, "
+        f"flexbase_env {flexbase_env.__version__}; {platform.machine()}, "
+        f"{os.cpu_count()} CPUs visible"
+    )
+    print(
+        f"env steps/s through gymnasium.make (default args, fixed action, resets counted), "
+        f"{args.repeats} x {args.steps} steps:"
+    )
+    envs = {
+        "FlexBase-v1": ("FlexBase-v1", [0.5]),
+        "FlexBase-v0": ("FlexBase-v0", [0.5]),
+        "Pendulum-v1": ("Pendulum-v1", [0.0]),
+    }
     mj = None
     try:
         import mujoco as mj
@@ -177,15 +194,19 @@ def main(argv=None) -> None:
         for other in ("Reacher-v5", "Pendulum-v1"):
             if other in res:
                 o = res[other]
-                print(f"ratio {version}/{other.split('-')[0]}: best {max(fb) / max(o):.2f}, "
-                      f"median {statistics.median(fb) / statistics.median(o):.2f}")
+                print(
+                    f"ratio {version}/{other.split('-')[0]}: best {max(fb) / max(o):.2f}, "
+                    f"median {statistics.median(fb) / statistics.median(o):.2f}"
+                )
 
     from flexbase_env.config import V0_ENV_SETTINGS
 
     for version, defaults in (("v1", None), ("v0", V0_ENV_SETTINGS)):
         rates, n = kernel_steps_per_second(max(args.steps, 20000), args.repeats, defaults=defaults)
-        print(f"raw kernel simulator.run_episode, {version} settings (maneuver T, rw_de/W1, γ=0.5, "
-              f"{n}-step episodes): {fmt(rates)} steps/s")
+        print(
+            f"raw kernel simulator.run_episode, {version} settings (maneuver T, rw_de/W1, γ=0.5, "
+            f"{n}-step episodes): {fmt(rates)} steps/s"
+        )
     if args.no_study:
         print("study: skipped (--no-study)")
     else:

@@ -49,12 +49,15 @@ def step_rates(sizes, repeats: int, env_steps: int, min_s: float) -> dict:
     cases = {}
     for n in sizes:
         fb = gym.make_vec("FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point")
-        fbp = gym.make_vec("FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                           parallel=True)
+        fbp = gym.make_vec(
+            "FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point", parallel=True
+        )
         cp = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
-        for name, e, act in (("flexbase", fb, np.full((n, 1), 0.5, np.float32)),
-                             ("flexbase_parallel", fbp, np.full((n, 1), 0.5, np.float32)),
-                             ("cartpole", cp, np.ones(n, np.int64))):
+        for name, e, act in (
+            ("flexbase", fb, np.full((n, 1), 0.5, np.float32)),
+            ("flexbase_parallel", fbp, np.full((n, 1), 0.5, np.float32)),
+            ("cartpole", cp, np.ones(n, np.int64)),
+        ):
             e.reset(seed=0)
             _vector_rate(e, act, 5)  # compilation, baseline runs
             cases[(name, n)] = e, act
@@ -78,8 +81,21 @@ def kernel_share(envs, steps: int) -> tuple[float, float]:
     active = np.ones(n, bool)
     t0 = time.perf_counter()
     for _ in range(steps):
-        advance_batch(v._prm, v._x, v._x_prev, v._diag, v._diag_prev, v._k, g, v._hard, v._tol,
-                      v._ef_ref, v._obs, active, v._status)
+        advance_batch(
+            v._prm,
+            v._x,
+            v._x_prev,
+            v._diag,
+            v._diag_prev,
+            v._k,
+            g,
+            v._hard,
+            v._tol,
+            v._ef_ref,
+            v._obs,
+            active,
+            v._status,
+        )
         np.minimum(v._k, v._n_steps - 1, out=v._k)  # stay inside the episode
     kern = (time.perf_counter() - t0) / (steps * n) * 1e6
     v.reset(seed=0)
@@ -105,8 +121,9 @@ def ppo_fps(n: int, kind: str, timesteps: int) -> float:
     else:
         fns = [functools.partial(gym.make, "FlexBase-v0") for _ in range(n)]
         venv = DummyVecEnv(fns) if kind == "dummy" else SubprocVecEnv(fns, start_method="fork")
-    model = PPO("MlpPolicy", venv, n_steps=max(1, 2048 // n), batch_size=64, seed=0,
-                device="cpu", verbose=0)
+    model = PPO(
+        "MlpPolicy", venv, n_steps=max(1, 2048 // n), batch_size=64, seed=0, device="cpu", verbose=0
+    )
     model.learn(2048)  # warm-up: one rollout and update
     t0 = time.perf_counter()
     start = model.num_timesteps
@@ -124,10 +141,12 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--env-steps", type=int, default=20_000,
-                    help="steps per timed repeat of the single env")
-    ap.add_argument("--min-seconds", type=float, default=0.5,
-                    help="each timed repeat runs at least this long")
+    ap.add_argument(
+        "--env-steps", type=int, default=20_000, help="steps per timed repeat of the single env"
+    )
+    ap.add_argument(
+        "--min-seconds", type=float, default=0.5, help="each timed repeat runs at least this long"
+    )
     ap.add_argument("--no-ppo", action="store_true")
     ap.add_argument("--ppo-timesteps", type=int, default=8192)
     args = ap.parse_args(argv)
@@ -135,29 +154,46 @@ def main(argv=None) -> None:
     import gymnasium as gym
     import numba
 
-    print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-          f"gymnasium {gym.__version__}; {platform.machine()}, {os.cpu_count()} CPUs visible, "
-          f"numba threads {numba.get_num_threads()}; load average {os.getloadavg()[0]:.2f}")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
+        f"gymnasium {gym.__version__}; {platform.machine()}, {os.cpu_count()} CPUs visible, "
+        f"numba threads {numba.get_num_threads()}; load average {os.getloadavg()[0]:.2f}"
+    )
     rates, cases = step_rates(args.sizes, args.repeats, args.env_steps, args.min_seconds)
     single = rates[("single", 1)]
-    print(f"\nsteps/s (best, median of {args.repeats}); single FlexBase-v0 via gymnasium.make: "
-          f"{fmt(single)}", flush=True)
-    print(f"{'N':>5} | {'FlexBase vector':>25} | {'FlexBase vector parallel':>25} | "
-          f"{'CartPole vector':>25} | {'x single':>8} | {'/ CartPole':>10}")
+    print(
+        f"\nsteps/s (best, median of {args.repeats}); single FlexBase-v0 via gymnasium.make: "
+        f"{fmt(single)}",
+        flush=True,
+    )
+    print(
+        f"{'N':>5} | {'FlexBase vector':>25} | {'FlexBase vector parallel':>25} | "
+        f"{'CartPole vector':>25} | {'x single':>8} | {'/ CartPole':>10}"
+    )
     for n in args.sizes:
-        fb, fbp, cp = rates[("flexbase", n)], rates[("flexbase_parallel", n)], rates[("cartpole", n)]
+        fb, fbp, cp = (
+            rates[("flexbase", n)],
+            rates[("flexbase_parallel", n)],
+            rates[("cartpole", n)],
+        )
         best = max(max(fb), max(fbp))
-        print(f"{n:>5} | {fmt(fb)} | {fmt(fbp)} | {fmt(cp)} | {best / max(single):>8.2f} | "
-              f"{best / max(cp):>10.3f}")
+        print(
+            f"{n:>5} | {fmt(fb)} | {fmt(fbp)} | {fmt(cp)} | {best / max(single):>8.2f} | "
+            f"{best / max(cp):>10.3f}"
+        )
     n_k = 256 if 256 in args.sizes else args.sizes[-1]
     kern, whole = kernel_share(cases[("flexbase", n_k)][0], max(20, 5 * args.env_steps // n_k))
-    print(f"\nN = {n_k}: {whole:.2f} µs per env-step in step(), of which {kern:.2f} µs in the "
-          f"compiled kernel advance_batch ({100 * kern / whole:.0f} %)")
+    print(
+        f"\nN = {n_k}: {whole:.2f} µs per env-step in step(), of which {kern:.2f} µs in the "
+        f"compiled kernel advance_batch ({100 * kern / whole:.0f} %)"
+    )
     if args.no_ppo:
         print("\nPPO: skipped (--no-ppo)")
         return
-    print(f"\nSB3 PPO training fps (learn({args.ppo_timesteps}) after a 2048-step warm-up, "
-          "n_steps = 2048 / N, batch 64, 10 epochs):")
+    print(
+        f"\nSB3 PPO training fps (learn({args.ppo_timesteps}) after a 2048-step warm-up, "
+        "n_steps = 2048 / N, batch 64, 10 epochs):"
+    )
     for n in (16, 64):
         line = []
         for kind in ("adapter", "dummy", "subproc"):

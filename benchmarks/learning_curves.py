@@ -24,14 +24,18 @@ def main() -> None:
     args = ap.parse_args()
     labels = args.labels or [Path(r).name for r in args.runs]
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=80)
-    for run, label in zip(args.runs, labels):
+    for run, label in zip(args.runs, labels, strict=True):
         d = np.load(Path(run) / "eval" / "evaluations.npz")
         t, r = d["timesteps"], d["results"].mean(axis=1)
         i = int(np.argmax(r))
-        (line,) = ax.plot(t / 1e3, r, marker=".", label=f"{label} (best {r[i]:.1f} at {t[i] // 1000}k)")
+        (line,) = ax.plot(
+            t / 1e3, r, marker=".", label=f"{label} (best {r[i]:.1f} at {t[i] // 1000}k)"
+        )
         ax.plot(t[i] / 1e3, r[i], "o", mfc="none", ms=10, color=line.get_color())
-        print(f"{label}: {len(t)} evaluations, best mean validation return {r[i]:.2f} at {t[i]} steps, "
-              f"last {r[-1]:.2f} at {t[-1]}")
+        print(
+            f"{label}: {len(t)} evaluations, best mean validation return {r[i]:.2f} at {t[i]} steps, "
+            f"last {r[-1]:.2f} at {t[-1]}"
+        )
     ax.set_xlabel("env steps (thousands)")
     ax.set_ylabel("mean validation return")
     ax.grid(alpha=0.3)

@@ -19,9 +19,9 @@ import time
 import gymnasium as gym
 import numpy as np
 import torch
+from flexbase.train import SAFE_GAMMA_CENTER, LogGammaAction
 
 import flexbase_env  # noqa: F401
-from flexbase.train import SAFE_GAMMA_CENTER, LogGammaAction
 
 VARIANTS = {  # name: (action map, baseline_subtract, VecNormalize(norm_reward))
     "raw": ("raw", False, False),
@@ -72,12 +72,15 @@ def main() -> None:
         amap, bs, vn = VARIANTS[name]
         for seed in args.seeds:
             t0 = time.time()
-            venv = DummyVecEnv([lambda: make(amap, bs)])
+            venv = DummyVecEnv([lambda amap=amap, bs=bs: make(amap, bs)])
             if vn:
                 venv = VecNormalize(venv, norm_obs=False, norm_reward=True)
             model = PPO("MlpPolicy", venv, seed=seed, device="cpu").learn(args.steps)
-            print(f"| {name} | {seed} | {play(model, amap, 'T')} | {play(model, amap, 'Y')} |"
-                  f"  ({time.time() - t0:.0f} s)", flush=True)
+            print(
+                f"| {name} | {seed} | {play(model, amap, 'T')} | {play(model, amap, 'Y')} |"
+                f"  ({time.time() - t0:.0f} s)",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -20,8 +20,18 @@ import time
 from pathlib import Path
 
 from flexbase.evaluate.pool import run_grid
-from flexbase.evaluate.reproduce import (FUZZY_CASES, FUZZY_LIMITS, TABLE6, SpecSet, _index, _rows_for,
-                                _strip_pose, load_profile, scan_poses, table6_points)
+from flexbase.evaluate.reproduce import (
+    FUZZY_CASES,
+    FUZZY_LIMITS,
+    TABLE6,
+    SpecSet,
+    _index,
+    _rows_for,
+    _strip_pose,
+    load_profile,
+    scan_poses,
+    table6_points,
+)
 
 
 def main() -> None:
@@ -35,20 +45,31 @@ def main() -> None:
     args = ap.parse_args()
 
     t0 = time.perf_counter()
-    report = {"ranges": TABLE6, "pose_seed": args.pose_seed,
-              "points": "[W, limit deg/s, case, e_norm, CE_norm, peak_speed_norm, inside]; None = unstable",
-              "profiles": {}}
+    report = {
+        "ranges": TABLE6,
+        "pose_seed": args.pose_seed,
+        "points": "[W, limit deg/s, case, e_norm, CE_norm, peak_speed_norm, inside]; None = unstable",
+        "profiles": {},
+    }
     for name in args.profiles:
         prof = load_profile(name)
         poses = scan_poses(args.poses, args.pose_seed, prof)
         sets = []
         for i, p in enumerate(poses):
             ss = SpecSet(prof, prof.model_config(base_nominal_deg=p["base_deg"]))
-            man = dataclasses.replace(prof.maneuver("Y", robot_initial_deg=p["theta0_deg"]), name=f"Y@p{i:02d}")
+            man = dataclasses.replace(
+                prof.maneuver("Y", robot_initial_deg=p["theta0_deg"]), name=f"Y@p{i:02d}"
+            )
             for w in ("W1", "W3"):
                 for lim in FUZZY_LIMITS:
                     for c in FUZZY_CASES:
-                        ss.add(man, "rw_de", w, f"fuzzy_case{c}@{lim:g}", {"joint_speed_limit_deg_s": lim})
+                        ss.add(
+                            man,
+                            "rw_de",
+                            w,
+                            f"fuzzy_case{c}@{lim:g}",
+                            {"joint_speed_limit_deg_s": lim},
+                        )
             sets.append(ss)
         specs = [s for ss in sets for s in ss.specs.values()]
         grid = run_grid(specs, args.out, jobs=args.jobs, progress=False)
@@ -56,16 +77,39 @@ def main() -> None:
             raise RuntimeError("table6_fit: failed runs:\n  " + "\n  ".join(grid.failures.values()))
         by_key = {r["key"]: r for r in grid.ok}
         rows_out = []
-        for i, (p, ss) in enumerate(zip(poses, sets)):
+        for i, (p, ss) in enumerate(zip(poses, sets, strict=True)):
             pts, inside = table6_points(_index(_strip_pose(_rows_for(by_key, ss.specs))), "Y")
-            rows_out.append({"pose": i, **p, "inside": inside, "n": len(pts), "points": [
-                [q["W"], q["limit"], q["case"], *(None if q[k] is None else round(q[k], 3) for k in TABLE6),
-                 q["inside"]] for q in pts]})
-            print(f"{name} pose {i:2d} θ0={p['theta0_deg']} base={p['base_deg']}: {inside}/{len(pts)} inside")
+            rows_out.append(
+                {
+                    "pose": i,
+                    **p,
+                    "inside": inside,
+                    "n": len(pts),
+                    "points": [
+                        [
+                            q["W"],
+                            q["limit"],
+                            q["case"],
+                            *(None if q[k] is None else round(q[k], 3) for k in TABLE6),
+                            q["inside"],
+                        ]
+                        for q in pts
+                    ],
+                }
+            )
+            print(
+                f"{name} pose {i:2d} θ0={p['theta0_deg']} base={p['base_deg']}: {inside}/{len(pts)} inside"
+            )
         best = max(rows_out, key=lambda r: r["inside"])
-        report["profiles"][name] = {"poses": rows_out, "best_pose": best["pose"], "best_inside": best["inside"]}
-        print(f"{name}: best pose {best['pose']} with {best['inside']}/{best['n']} points inside; "
-              f"{grid.executed} runs executed, {grid.reused} reused")
+        report["profiles"][name] = {
+            "poses": rows_out,
+            "best_pose": best["pose"],
+            "best_inside": best["inside"],
+        }
+        print(
+            f"{name}: best pose {best['pose']} with {best['inside']}/{best['n']} points inside; "
+            f"{grid.executed} runs executed, {grid.reused} reused"
+        )
     Path(args.data).parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(report, separators=(",", ":"))
     Path(args.data).write_text(text.replace(',{"pose"', ',\n{"pose"') + "\n")

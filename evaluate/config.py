@@ -7,9 +7,10 @@ any key; unknown keys, wrong types and values outside the allowed set raise
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Any
 
 from flexbase_env.config import (
     LAWS,
@@ -28,8 +29,10 @@ def _supervisor_specs(path: str, specs: tuple) -> tuple:
 
     for i, s in enumerate(specs):
         if not isinstance(s, str) or not s:
-            raise ConfigError(f"{path}[{i}]: expected a supervisor name, YAML file or run "
-                              f"directory (string), got {s!r}")
+            raise ConfigError(
+                f"{path}[{i}]: expected a supervisor name, YAML file or run "
+                f"directory (string), got {s!r}"
+            )
         if s == "baseline":
             continue  # always run anyway
         try:
@@ -42,36 +45,67 @@ def _supervisor_specs(path: str, specs: tuple) -> tuple:
 def _maneuver_specs(path: str, specs: tuple) -> tuple:
     for i, m in enumerate(specs):
         if not isinstance(m, (str, Mapping)):
-            raise ConfigError(f"{path}[{i}]: expected 'T', 'Y', 'random:N' or a maneuver "
-                              f"mapping, got {m!r}")
+            raise ConfigError(
+                f"{path}[{i}]: expected 'T', 'Y', 'random:N' or a maneuver mapping, got {m!r}"
+            )
     return specs
 
 
 def _env(path: str, v: Any) -> dict:
-    return check_env_overrides(path, v, hint="they are grid axes, set them with 'laws'/'weightings'")
+    return check_env_overrides(
+        path, v, hint="they are grid axes, set them with 'laws'/'weightings'"
+    )
 
 
 @dataclass(frozen=True)
 class EvaluateConfig:
     supervisors: tuple[Any, ...] = setting(
-        ("fixed_1e-5", "fixed_1e-2", "fixed_5e-2", "fuzzy_case1", "fuzzy_case2", "fuzzy_case3",
-         "fuzzy_case4", "ppo"), nonempty=True, check=_supervisor_specs,
+        (
+            "fixed_1e-5",
+            "fixed_1e-2",
+            "fixed_5e-2",
+            "fuzzy_case1",
+            "fuzzy_case2",
+            "fuzzy_case3",
+            "fuzzy_case4",
+            "ppo",
+        ),
+        nonempty=True,
+        check=_supervisor_specs,
         doc="names of configs/supervisors/*.yaml, fixed_<gamma>, YAML files or trained run "
-            "directories (a missing PPO policy is skipped with a warning)")
+        "directories (a missing PPO policy is skipped with a warning)",
+    )
     maneuvers: tuple[Any, ...] = setting(
-        ("T", "Y"), nonempty=True, check=_maneuver_specs,
-        doc="T, Y, random:N (N seeded random maneuvers) or a maneuver mapping")
-    laws: tuple[str, ...] = setting(("rw_de",), nonempty=True, choices=LAWS,
-                                    doc=" | ".join(LAWS[1:]) + " (the baseline is always run)")
-    weightings: tuple[str, ...] = setting(("W1",), nonempty=True, choices=WEIGHTINGS,
-                                          doc=" | ".join(WEIGHTINGS))
-    env: Any = setting(default_factory=dict, check=_env,
-                       doc="FlexBase-v1 overrides (any env config key but law/weighting)")
-    random_seed: int = setting(EVALUATION_SEED, 0,
-                               doc="seed of random:N (reserved for evaluation: training uses "
-                                   "other seeds)")
-    jobs: Optional[int] = setting(None, 1, doc="worker processes; null = os.cpu_count(), 1 = in-process")
-    out: str = setting("results/evaluate", doc="output directory (relative to the current directory)")
+        ("T", "Y"),
+        nonempty=True,
+        check=_maneuver_specs,
+        doc="T, Y, random:N (N seeded random maneuvers) or a maneuver mapping",
+    )
+    laws: tuple[str, ...] = setting(
+        ("rw_de",),
+        nonempty=True,
+        choices=LAWS,
+        doc=" | ".join(LAWS[1:]) + " (the baseline is always run)",
+    )
+    weightings: tuple[str, ...] = setting(
+        ("W1",), nonempty=True, choices=WEIGHTINGS, doc=" | ".join(WEIGHTINGS)
+    )
+    env: Any = setting(
+        default_factory=dict,
+        check=_env,
+        doc="FlexBase-v1 overrides (any env config key but law/weighting)",
+    )
+    random_seed: int = setting(
+        EVALUATION_SEED,
+        0,
+        doc="seed of random:N (reserved for evaluation: training uses other seeds)",
+    )
+    jobs: int | None = setting(
+        None, 1, doc="worker processes; null = os.cpu_count(), 1 = in-process"
+    )
+    out: str = setting(
+        "results/evaluate", doc="output directory (relative to the current directory)"
+    )
     plots: bool = setting(True, doc="write plots/*.png")
     progress: bool = setting(True, doc="progress bar")
 

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import sys
 import warnings
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 from flexbase_env.config import LAWS, WEIGHTINGS, ConfigError
 from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
@@ -25,10 +26,16 @@ from .spec import RunSpec, resolve_spec
 from .supervisor_spec import BASELINE, ResolvedSupervisor, SupervisorUnavailable, resolve_supervisor
 
 
-def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Sequence[str] = ("rw_de",),
-               weightings: Sequence[str] = ("W1",), env: Mapping[str, Any] | None = None,
-               seed: int = EVALUATION_SEED, warn: Callable[[str], None] | None = None,
-               progress: bool = False) -> tuple[list[RunSpec], dict[str, str]]:
+def build_grid(
+    supervisors: Sequence[str],
+    maneuvers: Sequence[Any],
+    laws: Sequence[str] = ("rw_de",),
+    weightings: Sequence[str] = ("W1",),
+    env: Mapping[str, Any] | None = None,
+    seed: int = EVALUATION_SEED,
+    warn: Callable[[str], None] | None = None,
+    progress: bool = False,
+) -> tuple[list[RunSpec], dict[str, str]]:
     """Run specs of the grid, in order maneuver → (baseline, law → weighting → supervisor),
     and ``{supervisor: reason}`` of the supervisors skipped as unavailable (a PPO policy not
     trained yet; ``warn`` is called with a message, default :func:`warnings.warn`).
@@ -42,15 +49,25 @@ def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Seque
             raise ConfigError(f"weightings: must be among {list(WEIGHTINGS)}, got {w!r}")
     from tqdm.auto import tqdm
 
-    n_random = sum(int(m.split(":", 1)[1]) for m in maneuvers
-                   if isinstance(m, str) and m.startswith("random:") and m[7:].isdigit())
-    with tqdm(total=n_random, desc="maneuvers", unit="maneuver", file=sys.stderr,
-              disable=not progress or n_random == 0, dynamic_ncols=True) as bar:
+    n_random = sum(
+        int(m.split(":", 1)[1])
+        for m in maneuvers
+        if isinstance(m, str) and m.startswith("random:") and m[7:].isdigit()
+    )
+    with tqdm(
+        total=n_random,
+        desc="maneuvers",
+        unit="maneuver",
+        file=sys.stderr,
+        disable=not progress or n_random == 0,
+        dynamic_ncols=True,
+    ) as bar:
         done = [0]
 
         def tick(k: int) -> None:  # k: draws so far of the current random:N
             bar.update(k - done[0] if k >= done[0] else k)
             done[0] = k
+
         mans = resolve_maneuvers(maneuvers, seed, progress=tick)
     sups: list[ResolvedSupervisor] = []
     skipped: dict[str, str] = {}
@@ -60,18 +77,28 @@ def build_grid(supervisors: Sequence[str], maneuvers: Sequence[Any], laws: Seque
         try:
             sup = resolve_supervisor(spec)
         except SupervisorUnavailable as exc:
-            (warn or (lambda m: warnings.warn(m, stacklevel=3)))(f"skipping supervisor {spec!r}: {exc}")
+            (warn or (lambda m: warnings.warn(m, stacklevel=3)))(
+                f"skipping supervisor {spec!r}: {exc}"
+            )
             skipped[spec] = str(exc)
             continue
         other = next((s for s in sups if s.name == sup.name), None)
         if other is not None:
-            raise ConfigError(f"supervisors: two specs are both named {sup.name!r}; rename one "
-                              "(a run directory or YAML file is named by its last path part)")
+            raise ConfigError(
+                f"supervisors: two specs are both named {sup.name!r}; rename one "
+                "(a run directory or YAML file is named by its last path part)"
+            )
         sups.append(sup)
     law_list = [law for law in dict.fromkeys(laws) if law != BASELINE]
     specs: list[RunSpec] = []
-    for m in tqdm(mans, desc="run specs", unit="maneuver", file=sys.stderr, dynamic_ncols=True,
-                  disable=not progress or len(mans) < 100):
+    for m in tqdm(
+        mans,
+        desc="run specs",
+        unit="maneuver",
+        file=sys.stderr,
+        dynamic_ncols=True,
+        disable=not progress or len(mans) < 100,
+    ):
         specs.append(resolve_spec(BASELINE, m, BASELINE, "W1", env))
         for law in law_list:
             for w in dict.fromkeys(weightings):

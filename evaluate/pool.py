@@ -5,10 +5,11 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from . import run as _run
 from .spec import RunSpec
@@ -51,8 +52,9 @@ def _init_worker(parent: int | None = None) -> None:
     if parent is not None:
         import threading
 
-        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
-                         name="exit-with-parent").start()
+        threading.Thread(
+            target=_exit_with_parent, args=(parent,), daemon=True, name="exit-with-parent"
+        ).start()
     import flexbase_env  # noqa: F401  (import + load the cached numba kernels once)
 
 
@@ -91,13 +93,22 @@ def _chunks(indices: list[int], parts: int) -> list[list[int]]:
 def matches(result: dict[str, Any], spec: RunSpec) -> bool:
     """True if a stored result is the run ``spec`` asks for: same stored spec (which holds the
     result version) and key, with metrics and histories (the cache does not trust file names)."""
-    return (result.get("key") == spec.key and result.get("spec") == spec.as_dict()
-            and isinstance(result.get("metrics"), dict) and bool(result["metrics"])
-            and isinstance(result.get("history"), dict))
+    return (
+        result.get("key") == spec.key
+        and result.get("spec") == spec.as_dict()
+        and isinstance(result.get("metrics"), dict)
+        and bool(result["metrics"])
+        and isinstance(result.get("history"), dict)
+    )
 
 
-def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = None,
-             progress: bool = True, rerun: bool = False) -> GridResult:
+def run_grid(
+    specs: Sequence[RunSpec],
+    out_dir: str | Path,
+    jobs: int | None = None,
+    progress: bool = True,
+    rerun: bool = False,
+) -> GridResult:
     """Run ``specs`` (from :func:`flexbase.evaluate.grid.build_grid` / :func:`flexbase.evaluate.spec.resolve_spec`),
     storing each result in ``<out_dir>/runs/<key>.json``; runs whose file exists are reused
     (``rerun=True`` recomputes them). ``jobs``: worker processes (default ``os.cpu_count()``);
@@ -128,8 +139,14 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
     jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if jobs < 1:
         raise ValueError(f"jobs: must be >= 1, got {jobs}")
-    bar = tqdm(total=len(pending), desc="runs", unit="run", disable=not progress or not pending,
-               file=sys.stderr, dynamic_ncols=True)
+    bar = tqdm(
+        total=len(pending),
+        desc="runs",
+        unit="run",
+        disable=not progress or not pending,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
 
     def done(i: int, res: dict | None, err: BaseException | None) -> None:
         if err is not None:
@@ -140,20 +157,20 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
         bar.update(1)
 
     # fixed-γ and fuzzy runs go in batches on the batched kernel, the others one by one
-    batched = [i for i in pending
-               if specs[i].supervisor_config.get("type") in _run.BATCHED_TYPES]
+    batched = [i for i in pending if specs[i].supervisor_config.get("type") in _run.BATCHED_TYPES]
     in_batch = set(batched)
     single = [i for i in pending if i not in in_batch]
     parts = 1 if jobs == 1 else jobs
     chunks = _chunks(batched, parts)
 
     def chunk_done(chunk: list[int], outs) -> None:
-        for i, (res, err) in zip(chunk, outs):
+        for i, (res, err) in zip(chunk, outs, strict=True):
             done(i, res, err)
 
     try:
         if jobs == 1 or len(pending) <= 1:
             import flexbase_env  # noqa: F401
+
             for chunk in chunks:
                 chunk_done(chunk, _execute_chunk([specs[i] for i in chunk], str(runs_dir)))
             for i in single:
@@ -168,12 +185,19 @@ def run_grid(specs: Sequence[RunSpec], out_dir: str | Path, jobs: int | None = N
 
             # spawn: fresh interpreters (no fork of a parent that may hold torch/OpenMP threads)
             ctx = mp.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=ctx,
-                                     initializer=_init_worker, initargs=(os.getpid(),)) as pool:
-                futs = {pool.submit(_execute_chunk, [specs[i] for i in c], str(runs_dir)): c
-                        for c in chunks}
-                futs.update({pool.submit(_pool_execute, specs[i], str(runs_dir)): i
-                             for i in single})
+            with ProcessPoolExecutor(
+                max_workers=min(jobs, len(pending)),
+                mp_context=ctx,
+                initializer=_init_worker,
+                initargs=(os.getpid(),),
+            ) as pool:
+                futs = {
+                    pool.submit(_execute_chunk, [specs[i] for i in c], str(runs_dir)): c
+                    for c in chunks
+                }
+                futs.update(
+                    {pool.submit(_pool_execute, specs[i], str(runs_dir)): i for i in single}
+                )
                 try:
                     for f in as_completed(futs):
                         exc = f.exception()

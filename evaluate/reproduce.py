@@ -30,14 +30,22 @@ import json
 import math
 import time
 from collections import OrderedDict
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-
 from flexbase.configs import CONFIG_DIR
-from flexbase_env.config import (ConfigError, ManeuverConfig, ModelConfig, check_env_overrides,
-                                 from_dict, read_yaml, to_dict)
+
+from flexbase_env.config import (
+    ConfigError,
+    ManeuverConfig,
+    ModelConfig,
+    check_env_overrides,
+    from_dict,
+    read_yaml,
+    to_dict,
+)
 
 from .pool import run_grid
 from .report import CSV_COLUMNS, fmt, markdown_table, metric_rows, write_csv
@@ -106,10 +114,15 @@ def load_profile(name: str) -> Profile:
     bad = sorted(set(mans) - {"T", "Y"})
     if bad:
         raise ConfigError(f"profile {name}: maneuvers: keys must be T or Y, got {bad}")
-    env = check_env_overrides(f"profile {name}: env", data.get("env") or {}, AXES,
-                              "a profile sets the env settings, not the grid axes")
-    prof = Profile(path.stem, str(data.get("description", "")), env, dict(mans),
-                   dict(data.get("model") or {}))
+    env = check_env_overrides(
+        f"profile {name}: env",
+        data.get("env") or {},
+        AXES,
+        "a profile sets the env settings, not the grid axes",
+    )
+    prof = Profile(
+        path.stem, str(data.get("description", "")), env, dict(mans), dict(data.get("model") or {})
+    )
     for m in ("T", "Y"):
         prof.maneuver(m)  # validate
     prof.model_config()
@@ -134,20 +147,26 @@ class SpecSet:
     def __init__(self, profile: Profile, model: ModelConfig | None = None) -> None:
         self.profile = profile
         self.model = model if model is not None else profile.model_config()
-        self.specs: "OrderedDict[str, RunSpec]" = OrderedDict()
+        self.specs: OrderedDict[str, RunSpec] = OrderedDict()
         self._sups: dict[str, ResolvedSupervisor] = {}
 
     def _sup(self, name: str) -> ResolvedSupervisor:
         if name not in self._sups:
             if "@" in name:
-                c, lim = name[len("fuzzy_case"):].split("@")
+                c, lim = name[len("fuzzy_case") :].split("@")
                 self._sups[name] = _fuzzy_supervisor(int(c), float(lim))
             else:
                 self._sups[name] = resolve_supervisor(name)
         return self._sups[name]
 
-    def add(self, man: ManeuverConfig, law: str, weighting: str, sup: str,
-            env: Mapping[str, Any] | None = None) -> None:
+    def add(
+        self,
+        man: ManeuverConfig,
+        law: str,
+        weighting: str,
+        sup: str,
+        env: Mapping[str, Any] | None = None,
+    ) -> None:
         """Add a run and its maneuver's baseline (same env settings)."""
         env = {**self.profile.env, **(env or {})}
         base = _with_model(resolve_spec(BASELINE, man, BASELINE, "W1", env), self.model)
@@ -172,7 +191,9 @@ def fuzzy_study_specs(ss: SpecSet, mans: Sequence[ManeuverConfig]) -> None:
         for w in ("W1", "W3"):
             for lim in FUZZY_LIMITS:
                 for c in FUZZY_CASES:
-                    ss.add(m, "rw_de", w, f"fuzzy_case{c}@{lim:g}", {"joint_speed_limit_deg_s": lim})
+                    ss.add(
+                        m, "rw_de", w, f"fuzzy_case{c}@{lim:g}", {"joint_speed_limit_deg_s": lim}
+                    )
             for g in FUZZY_FIXED:
                 ss.add(m, "rw_de", w, fixed_name(g), {"joint_speed_limit_deg_s": 135.0})
 
@@ -180,9 +201,14 @@ def fuzzy_study_specs(ss: SpecSet, mans: Sequence[ManeuverConfig]) -> None:
 #: the runs of the robustness scan, per maneuver: (law, weighting, supervisor)
 SCAN_RUNS: tuple[tuple[str, str, str], ...] = (
     ("gpm", "W1", "fixed_1e-5"),
-    ("rw_de", "W1", "fixed_1e-5"), ("rw_de", "W1", "fixed_1e-2"), ("rw_de", "W1", "fixed_5e-2"),
-    ("rw_de", "W1", "fixed_0.1"), ("rw_de", "W1", "fixed_1.0"),
-    ("mm1", "W1", "fixed_1e-5"), ("mm1", "W1", "fixed_0.1"), ("rpa_de", "W1", "fixed_1e-5"),
+    ("rw_de", "W1", "fixed_1e-5"),
+    ("rw_de", "W1", "fixed_1e-2"),
+    ("rw_de", "W1", "fixed_5e-2"),
+    ("rw_de", "W1", "fixed_0.1"),
+    ("rw_de", "W1", "fixed_1.0"),
+    ("mm1", "W1", "fixed_1e-5"),
+    ("mm1", "W1", "fixed_0.1"),
+    ("rpa_de", "W1", "fixed_1e-5"),
     ("rw_de", "W3", "fixed_0.1"),
     *(("rw_de", "W1", f"fuzzy_case{c}@135") for c in FUZZY_CASES),
 )
@@ -222,8 +248,15 @@ def scan_poses(n: int, seed: int, profile: Profile) -> list[dict[str, Any]]:
             n_steps = int(round(env_cfg.duration_factor * man.T_m / env_cfg.dt))
             hist = np.zeros((n_steps, N_DIAG))
             x = np.concatenate([mdl.reference_configuration, np.zeros(5)])
-            k, st = run_episode(prm, x, n_steps, 0.0, np.deg2rad(env_cfg.hard_speed_limit_deg_s),
-                                SCAN_SIGMA_MIN, hist)
+            k, st = run_episode(
+                prm,
+                x,
+                n_steps,
+                0.0,
+                np.deg2rad(env_cfg.hard_speed_limit_deg_s),
+                SCAN_SIGMA_MIN,
+                hist,
+            )
             if st != OK or k < n_steps or hist[:k, D_SIGMA].min() < SCAN_SIGMA_MIN:
                 ok = False
                 break
@@ -261,26 +294,66 @@ def _spearman(x, y) -> float:
 # ------------------------------------------------------------------------------ findings
 #: (id, section/figure, the thesis' statement)
 FINDINGS: tuple[tuple[str, str, str], ...] = (
-    ("F1", "§6.1, Fig. 11", "GPM gives virtually no energy reduction at small γ (u → 0, the baseline)"),
-    ("F2", "§6.1, Fig. 11", "RW-DE and MM1 give nearly identical results (the G term is negligible)"),
+    (
+        "F1",
+        "§6.1, Fig. 11",
+        "GPM gives virtually no energy reduction at small γ (u → 0, the baseline)",
+    ),
+    (
+        "F2",
+        "§6.1, Fig. 11",
+        "RW-DE and MM1 give nearly identical results (the G term is negligible)",
+    ),
     ("F3", "§6.1, Fig. 11", "γ = 1e-5, T: RPA-DE goes unstable"),
-    ("F4", "§6.1, Fig. 11", "γ = 1e-5, T: RW-DE and MM1 stay stable and reduce the base energy most"),
+    (
+        "F4",
+        "§6.1, Fig. 11",
+        "γ = 1e-5, T: RW-DE and MM1 stay stable and reduce the base energy most",
+    ),
     ("F5", "§6.1, Figs 12, 13", "γ = 1e-5, Y: RW-DE and MM1 go unstable"),
-    ("F6", "§6.1-6.2, Figs 14, 15", "γ = 1e-2 stabilises RW-DE on Y (W1, W2, W3) with less base energy than the baseline (W1)"),
+    (
+        "F6",
+        "§6.1-6.2, Figs 14, 15",
+        "γ = 1e-2 stabilises RW-DE on Y (W1, W2, W3) with less base energy than the baseline (W1)",
+    ),
     ("F7", "§6.2, Fig. 15, App. G", "W3 absorbs more base energy than W1 and W2, regardless of γ"),
     ("F8", "§6.2, Fig. 16, App. G", "W3 keeps the peak joint speed lower"),
     ("F9", "§6.2, Figs 17, 18", "the tracking error grows with γ (MM1, RPA-DE, RW-DE)"),
     ("F10", "§6.2, Figs 17-22", "at γ = 1 the four laws perform the same"),
     ("F11", "§6.2, Figs 19, 20", "the control effort falls with γ (MM1, RPA-DE, RW-DE)"),
     ("F12", "§6.2, Figs 19, 20", "at γ = 1 the normalised control effort is much less than 1"),
-    ("F13", "§6.3, Figs 23, 24", "instability is preceded by a sharp drop of ‖B‖ and a rise of the desired control torque"),
+    (
+        "F13",
+        "§6.3, Figs 23, 24",
+        "instability is preceded by a sharp drop of ‖B‖ and a rise of the desired control torque",
+    ),
     ("F14", "§7.3, Fig. 28", "fixed γ = 1e-5 unstable, 1e-2 and 5e-2 stable (W1, 135 °/s)"),
-    ("F15", "§7.3, Fig. 28", "the fuzzy supervisor is stable, its base energy between fixed γ = 1e-2 and 5e-2 (W1, 135 °/s)"),
-    ("F16", "§7.3, Fig. 28", "a larger truth factor gives less base energy (case 1 > 2 > 3; W1, 135 °/s)"),
-    ("F17", "§7.3, Figs 27, 28", "a larger rate factor gives less base energy (case 4 < case 3; W1, 135 °/s)"),
-    ("F18", "§7.3, Fig. 30a", "with the fuzzy supervisor W1 damps the base better than W3, W3 keeps lower peak speeds (135 °/s)"),
+    (
+        "F15",
+        "§7.3, Fig. 28",
+        "the fuzzy supervisor is stable, its base energy between fixed γ = 1e-2 and 5e-2 (W1, 135 °/s)",
+    ),
+    (
+        "F16",
+        "§7.3, Fig. 28",
+        "a larger truth factor gives less base energy (case 1 > 2 > 3; W1, 135 °/s)",
+    ),
+    (
+        "F17",
+        "§7.3, Figs 27, 28",
+        "a larger rate factor gives less base energy (case 4 < case 3; W1, 135 °/s)",
+    ),
+    (
+        "F18",
+        "§7.3, Fig. 30a",
+        "with the fuzzy supervisor W1 damps the base better than W3, W3 keeps lower peak speeds (135 °/s)",
+    ),
     ("F19", "§7.3, Fig. 30b", "at a 45 °/s limit very little energy is dissipated (W3)"),
-    ("F20", "App. H, Table VI", "fuzzy on Y (RW-DE): e 0.65-0.97, CE 1.4-3.4, peak speed 0.29-0.99 of the baseline"),
+    (
+        "F20",
+        "App. H, Table VI",
+        "fuzzy on Y (RW-DE): e 0.65-0.97, CE 1.4-3.4, peak speed 0.29-0.99 of the baseline",
+    ),
 )
 
 
@@ -359,12 +432,16 @@ def fixed_findings(ix, mans=("T", "Y")) -> dict[str, tuple[str, dict]]:
     hv, tx = {}, []
     for w in STUDY_WEIGHTINGS:
         r = row("Y", "rw_de", w, 1e-2)
-        hv[f"Y {w}"] = None if r is None else (not r["unstable"] and (w != "W1" or _energy(r) < 1.0))
+        hv[f"Y {w}"] = (
+            None if r is None else (not r["unstable"] and (w != "W1" or _energy(r) < 1.0))
+        )
         tx.append(f"{w} {e_txt(r)}")
     out["F6"] = ("RW-DE Y γ=1e-2 E_f∫: " + ", ".join(tx), hv)
     # F7, F8 over (law, γ) with W1, W2, W3 all stable
-    for fid, key, test in (("F7", "Ef_integral_norm", lambda w1, w2, w3: w3 > w1 and w3 > w2),
-                           ("F8", "peak_speed_norm", lambda w1, w2, w3: w3 < w1)):
+    for fid, key, test in (
+        ("F7", "Ef_integral_norm", lambda w1, w2, w3: w3 > w1 and w3 > w2),
+        ("F8", "peak_speed_norm", lambda w1, w2, w3: w3 < w1),
+    ):
         hv, tx = {}, []
         for m in mans:
             k = n = 0
@@ -433,12 +510,16 @@ def fuzzy_findings(ix, mans=("T", "Y")) -> dict[str, tuple[str, dict]]:
         lo, hi = _energy(fx(m, "W1", 5e-2)), _energy(fx(m, "W1", 1e-2))
         if lo is None or hi is None or None in e:
             hv[m] = False if not stable else None
-            tx.append(f"{m}: fuzzy {'stable' if stable else 'U'}, fixed 1e-2/5e-2 "
-                      f"{fmt(hi, 3) if hi is not None else 'U'}/{fmt(lo, 3) if lo is not None else 'U'}")
+            tx.append(
+                f"{m}: fuzzy {'stable' if stable else 'U'}, fixed 1e-2/5e-2 "
+                f"{fmt(hi, 3) if hi is not None else 'U'}/{fmt(lo, 3) if lo is not None else 'U'}"
+            )
         else:
             a, b = min(lo, hi), max(lo, hi)
             hv[m] = stable and all(a <= x <= b for x in e)
-            tx.append(f"{m}: fuzzy {fmt(min(e), 3)}–{fmt(max(e), 3)} vs fixed {fmt(hi, 3)}/{fmt(lo, 3)}")
+            tx.append(
+                f"{m}: fuzzy {fmt(min(e), 3)}–{fmt(max(e), 3)} vs fixed {fmt(hi, 3)}/{fmt(lo, 3)}"
+            )
     out["F15"] = ("E_f∫ (W1, 135 °/s): " + "; ".join(tx), hv)
     hv, tx = {}, []
     for m in mans:
@@ -473,9 +554,12 @@ def fuzzy_findings(ix, mans=("T", "Y")) -> dict[str, tuple[str, dict]]:
         tx.append(f"{m}: " + " / ".join(_etxt(fz(m, "W3", c, 45)) for c in FUZZY_CASES))
     out["F19"] = ("E_f∫ W3 at 45 °/s, cases 1-4: " + "; ".join(tx), hv)
     pts, inside = table6_points(ix, "Y")
-    out["F20"] = (f"Y: {inside}/{len(pts)} fuzzy points (4 cases × 4 limits × W1, W3) inside all three "
-                  f"ranges; e {_range(pts, 'e_norm')}, CE {_range(pts, 'CE_norm')}, peak "
-                  f"{_range(pts, 'peak_speed_norm')}", {"Y": inside > 0 if pts else None})
+    out["F20"] = (
+        f"Y: {inside}/{len(pts)} fuzzy points (4 cases × 4 limits × W1, W3) inside all three "
+        f"ranges; e {_range(pts, 'e_norm')}, CE {_range(pts, 'CE_norm')}, peak "
+        f"{_range(pts, 'peak_speed_norm')}",
+        {"Y": inside > 0 if pts else None},
+    )
     return out
 
 
@@ -493,10 +577,16 @@ def table6_points(ix, man: str = "Y") -> tuple[list[dict], int]:
                 r = ix.get((man, "rw_de", w, f"fuzzy_case{c}@{lim:g}"))
                 if r is None:
                     continue
-                p = {"W": w, "limit": lim, "case": c, "unstable": r["unstable"],
-                     **{k: _val(r, k) for k in TABLE6}}
+                p = {
+                    "W": w,
+                    "limit": lim,
+                    "case": c,
+                    "unstable": r["unstable"],
+                    **{k: _val(r, k) for k in TABLE6},
+                }
                 p["inside"] = (not r["unstable"]) and all(
-                    p[k] is not None and lo <= p[k] <= hi for k, (lo, hi) in TABLE6.items())
+                    p[k] is not None and lo <= p[k] <= hi for k, (lo, hi) in TABLE6.items()
+                )
                 pts.append(p)
     return pts, sum(p["inside"] for p in pts)
 
@@ -511,8 +601,14 @@ def trace(profile: Profile, man: str, law: str, weighting: str, gamma: float) ->
     from flexbase_env.maneuver import command
 
     m = profile.maneuver(man)
-    env = gym.make("FlexBase-v1", maneuver=m, law=law, weighting=weighting,
-                   model=profile.model_config(), **profile.env)
+    env = gym.make(
+        "FlexBase-v1",
+        maneuver=m,
+        law=law,
+        weighting=weighting,
+        model=profile.model_config(),
+        **profile.env,
+    )
     env.reset()
     u = env.unwrapped
     mdl = u.model
@@ -535,11 +631,20 @@ def trace(profile: Profile, man: str, law: str, weighting: str, gamma: float) ->
             break
     t = np.asarray(t)
     er = np.asarray(er)
-    return {"t": t, "E_f": np.asarray(ef), "E_r": er,
-            "dE_r": np.gradient(er, t) if len(t) > 1 else np.zeros_like(er),
-            "peak": np.asarray(pk), "B_norm": np.asarray(bn), "T_des": np.asarray(td),
-            "unstable": bool(info["termination_reason"]), "gamma": gamma, "law": law,
-            "weighting": weighting, "maneuver": man}
+    return {
+        "t": t,
+        "E_f": np.asarray(ef),
+        "E_r": er,
+        "dE_r": np.gradient(er, t) if len(t) > 1 else np.zeros_like(er),
+        "peak": np.asarray(pk),
+        "B_norm": np.asarray(bn),
+        "T_des": np.asarray(td),
+        "unstable": bool(info["termination_reason"]),
+        "gamma": gamma,
+        "law": law,
+        "weighting": weighting,
+        "maneuver": man,
+    }
 
 
 def b_drop_finding(profile: Profile) -> tuple[str, dict, list[dict]]:
@@ -559,8 +664,10 @@ def b_drop_finding(profile: Profile) -> tuple[str, dict, list[dict]]:
         b_ratio = float(np.min(bad["B_norm"][tail]) / bad["B_norm"][0])
         t_ratio = float(np.max(bad["T_des"]) / np.max(good["T_des"]))
         hv[man] = b_ratio < 0.7 and t_ratio > 1.5
-        tx.append(f"{man}: min ‖B‖ before failure / ‖B‖(0) = {b_ratio:.2f}, peak ‖T_des‖ / "
-                  f"stable run's = {t_ratio:.2f}")
+        tx.append(
+            f"{man}: min ‖B‖ before failure / ‖B‖(0) = {b_ratio:.2f}, peak ‖T_des‖ / "
+            f"stable run's = {t_ratio:.2f}"
+        )
     return "; ".join(tx), hv, traces
 
 
@@ -576,14 +683,21 @@ def _plt():
 
 def plot_traces(traces: Sequence[Mapping], path: Path, title: str) -> Path:
     plt = _plt()
-    keys = (("E_f", "E_f (J)"), ("peak", "max |θ̇_i| (deg/s)"), ("dE_r", "dE_r/dt (rad²/s³)"),
-            ("B_norm", "‖B‖"), ("T_des", "‖T_des‖ (N·m)"))
+    keys = (
+        ("E_f", "E_f (J)"),
+        ("peak", "max |θ̇_i| (deg/s)"),
+        ("dE_r", "dE_r/dt (rad²/s³)"),
+        ("B_norm", "‖B‖"),
+        ("T_des", "‖T_des‖ (N·m)"),
+    )
     fig, axes = plt.subplots(len(keys), 1, figsize=(8, 11), sharex=True)
     for tr in traces:
-        lab = f"{tr['maneuver']} {tr['law']} {tr['weighting']} γ={tr['gamma']:g}" + (" (U)" if tr["unstable"] else "")
-        for ax, (k, _) in zip(axes, keys):
+        lab = f"{tr['maneuver']} {tr['law']} {tr['weighting']} γ={tr['gamma']:g}" + (
+            " (U)" if tr["unstable"] else ""
+        )
+        for ax, (k, _) in zip(axes, keys, strict=True):
             ax.plot(tr["t"], tr[k], lw=1.1, label=lab)
-    for ax, (_, yl) in zip(axes, keys):
+    for ax, (_, yl) in zip(axes, keys, strict=True):
         ax.set_ylabel(yl, fontsize=8)
         ax.grid(True, alpha=0.3)
     axes[0].set_yscale("symlog", linthresh=1.0)
@@ -611,10 +725,10 @@ def plot_sensitivity(rows: Sequence[Mapping], man: str, path: Path, profile: str
             bound = next((THESIS_GAMMAS[i] for i in range(len(st)) if all(st[i:])), None)
             for i, k in enumerate(keys):
                 ax = axes[i, j]
-                g = [gm for gm, r, s in zip(THESIS_GAMMAS, rs, st) if s]
-                v = [r[k] for r, s in zip(rs, st) if s]
-                ln, = ax.plot(g, v, "o-", ms=3, lw=1, label=law)
-                ug = [gm for gm, s in zip(THESIS_GAMMAS, st) if not s]
+                g = [gm for gm, r, s in zip(THESIS_GAMMAS, rs, st, strict=True) if s]
+                v = [r[k] for r, s in zip(rs, st, strict=True) if s]
+                (ln,) = ax.plot(g, v, "o-", ms=3, lw=1, label=law)
+                ug = [gm for gm, s in zip(THESIS_GAMMAS, st, strict=True) if not s]
                 ax.plot(ug, [0.0] * len(ug), "x", color=ln.get_color(), ms=6)
                 if bound is not None and bound > THESIS_GAMMAS[0]:
                     ax.axvline(bound, color=ln.get_color(), ls=":", lw=1)
@@ -623,7 +737,10 @@ def plot_sensitivity(rows: Sequence[Mapping], man: str, path: Path, profile: str
             axes[i, j].grid(True, alpha=0.3)
             axes[i, j].set_title(f"{man} {w}: {k}", fontsize=8)
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"profile {profile}: sensitivity to γ (x = unstable; dotted = stability boundary)", fontsize=9)
+    fig.suptitle(
+        f"profile {profile}: sensitivity to γ (x = unstable; dotted = stability boundary)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -635,14 +752,16 @@ def plot_fuzzy(results: Sequence[Mapping], man: str, w: str, path: Path, profile
     135 °/s) the fixed γ of Figure 28."""
     plt = _plt()
     fig, axes = plt.subplots(len(FUZZY_LIMITS), 1, figsize=(8, 11), sharex=True)
-    for ax, lim in zip(axes, FUZZY_LIMITS):
+    for ax, lim in zip(axes, FUZZY_LIMITS, strict=True):
         for r in results:
             s = r["spec"]
             if s["maneuver"]["name"] != man or s["env_config"]["joint_speed_limit_deg_s"] != lim:
                 continue
             if s["law"] != BASELINE and s["weighting"] != w:
                 continue
-            lab = s["supervisor"] + (f" (U@{r['metrics']['t_unstable']:.2f})" if r["metrics"]["unstable"] else "")
+            lab = s["supervisor"] + (
+                f" (U@{r['metrics']['t_unstable']:.2f})" if r["metrics"]["unstable"] else ""
+            )
             style = dict(color="k", ls="--") if s["law"] == BASELINE else {}
             ax.plot(r["history"]["t"], r["history"]["E_f"], lw=1, label=lab, **style)
         ax.set_title(f"{man} {w} limit {lim:g} °/s", fontsize=8)
@@ -660,55 +779,90 @@ def plot_fuzzy(results: Sequence[Mapping], man: str, w: str, path: Path, profile
 # ------------------------------------------------------------------------------ robustness
 def scan_findings(ix, mans=("T", "Y")) -> dict[str, dict[str, bool | None]]:
     """Per-pose versions of the key claims: {claim: {maneuver: holds}} (None = not checkable)."""
+
     def r(m, law, w, sup):
         return ix.get((m, law, w, sup))
 
     out: dict[str, dict] = {}
     out["F1 GPM γ=1e-5 ≈ baseline"] = {
-        m: (lambda v: None if v is None else abs(v - 1) <= 0.02)(_energy(r(m, "gpm", "W1", "fixed_1e-5")))
-        for m in mans}
+        m: (lambda v: None if v is None else abs(v - 1) <= 0.02)(
+            _energy(r(m, "gpm", "W1", "fixed_1e-5"))
+        )
+        for m in mans
+    }
     out["F2 MM1 ≈ RW-DE (γ=0.1)"] = {}
     for m in mans:
         a, b = r(m, "mm1", "W1", "fixed_0.1"), r(m, "rw_de", "W1", "fixed_0.1")
-        out["F2 MM1 ≈ RW-DE (γ=0.1)"][m] = (None if a is None or b is None else
-                                          (a["unstable"] == b["unstable"]) and (
-                                              a["unstable"] or abs(_energy(a) - _energy(b)) <= 0.05))
-    out["F3 RPA-DE unstable at 1e-5"] = {m: (lambda x: None if x is None else bool(x["unstable"]))(
-        r(m, "rpa_de", "W1", "fixed_1e-5")) for m in ("T",)}
+        out["F2 MM1 ≈ RW-DE (γ=0.1)"][m] = (
+            None
+            if a is None or b is None
+            else (a["unstable"] == b["unstable"])
+            and (a["unstable"] or abs(_energy(a) - _energy(b)) <= 0.05)
+        )
+    out["F3 RPA-DE unstable at 1e-5"] = {
+        m: (lambda x: None if x is None else bool(x["unstable"]))(
+            r(m, "rpa_de", "W1", "fixed_1e-5")
+        )
+        for m in ("T",)
+    }
     out["F4 RW-DE stable at 1e-5 on T"] = {"T": _stable(r("T", "rw_de", "W1", "fixed_1e-5"))}
-    out["F5 RW-DE unstable at 1e-5 on Y"] = {"Y": (lambda x: None if x is None else bool(x["unstable"]))(
-        r("Y", "rw_de", "W1", "fixed_1e-5"))}
+    out["F5 RW-DE unstable at 1e-5 on Y"] = {
+        "Y": (lambda x: None if x is None else bool(x["unstable"]))(
+            r("Y", "rw_de", "W1", "fixed_1e-5")
+        )
+    }
     out["F6 γ=1e-2 stabilises RW-DE with E_f∫ < 1"] = {
         m: (lambda x: None if x is None else (not x["unstable"] and _energy(x) < 1.0))(
-            r(m, "rw_de", "W1", "fixed_1e-2")) for m in mans}
+            r(m, "rw_de", "W1", "fixed_1e-2")
+        )
+        for m in mans
+    }
     out["F7/F8 W3 more energy, lower peak (RW-DE γ=0.1)"] = {}
     for m in mans:
         a, b = r(m, "rw_de", "W1", "fixed_0.1"), r(m, "rw_de", "W3", "fixed_0.1")
         out["F7/F8 W3 more energy, lower peak (RW-DE γ=0.1)"][m] = (
-            None if a is None or b is None or a["unstable"] or b["unstable"] else
-            _energy(b) > _energy(a) and b["peak_speed"] < a["peak_speed"])
+            None
+            if a is None or b is None or a["unstable"] or b["unstable"]
+            else _energy(b) > _energy(a) and b["peak_speed"] < a["peak_speed"]
+        )
     out["F9/F11 e up, CE down from γ=0.1 to 1 (RW-DE)"] = {}
     for m in mans:
         a, b = r(m, "rw_de", "W1", "fixed_0.1"), r(m, "rw_de", "W1", "fixed_1.0")
         out["F9/F11 e up, CE down from γ=0.1 to 1 (RW-DE)"][m] = (
-            None if a is None or b is None or a["unstable"] or b["unstable"] else
-            b["e_norm"] > a["e_norm"] and b["CE_norm"] < a["CE_norm"])
-    out["F12 CE_norm < 0.8 at γ=1"] = {m: (lambda v: None if v is None else v < 0.8)(
-        _val(r(m, "rw_de", "W1", "fixed_1.0"), "CE_norm")) for m in mans}
+            None
+            if a is None or b is None or a["unstable"] or b["unstable"]
+            else b["e_norm"] > a["e_norm"] and b["CE_norm"] < a["CE_norm"]
+        )
+    out["F12 CE_norm < 0.8 at γ=1"] = {
+        m: (lambda v: None if v is None else v < 0.8)(
+            _val(r(m, "rw_de", "W1", "fixed_1.0"), "CE_norm")
+        )
+        for m in mans
+    }
     out["F14 fixed 1e-5 U, 1e-2 and 5e-2 stable"] = {
         m: (lambda s: None if None in s else s == [False, True, True])(
-            [_stable(r(m, "rw_de", "W1", fixed_name(g))) for g in FUZZY_FIXED]) for m in mans}
+            [_stable(r(m, "rw_de", "W1", fixed_name(g))) for g in FUZZY_FIXED]
+        )
+        for m in mans
+    }
     out["F15 fuzzy stable, between 1e-2 and 5e-2"] = {}
     out["F16 truth factor: case 1 > 2 > 3"] = {}
     out["F17 rate factor: case 4 < 3"] = {}
     for m in mans:
         fz = [r(m, "rw_de", "W1", f"fuzzy_case{c}@135") for c in FUZZY_CASES]
         e = [_energy(x) for x in fz]
-        lo, hi = _energy(r(m, "rw_de", "W1", "fixed_5e-2")), _energy(r(m, "rw_de", "W1", "fixed_1e-2"))
+        lo, hi = (
+            _energy(r(m, "rw_de", "W1", "fixed_5e-2")),
+            _energy(r(m, "rw_de", "W1", "fixed_1e-2")),
+        )
         stable = all(_stable(x) for x in fz)
         out["F15 fuzzy stable, between 1e-2 and 5e-2"][m] = (
-            False if not stable else None if lo is None or hi is None else
-            all(min(lo, hi) <= x <= max(lo, hi) for x in e))
+            False
+            if not stable
+            else None
+            if lo is None or hi is None
+            else all(min(lo, hi) <= x <= max(lo, hi) for x in e)
+        )
         out["F16 truth factor: case 1 > 2 > 3"][m] = None if None in e[:3] else e[0] > e[1] > e[2]
         out["F17 rate factor: case 4 < 3"][m] = None if None in e[2:] else e[3] < e[2]
     return out
@@ -719,8 +873,9 @@ def scan_specs(profile: Profile, poses: Sequence[Mapping]) -> list[SpecSet]:
     for i, p in enumerate(poses):
         ss = SpecSet(profile, profile.model_config(base_nominal_deg=p["base_deg"]))
         for name in ("T", "Y"):
-            man = dataclasses.replace(profile.maneuver(name, robot_initial_deg=p["theta0_deg"]),
-                                      name=f"{name}@p{i:02d}")
+            man = dataclasses.replace(
+                profile.maneuver(name, robot_initial_deg=p["theta0_deg"]), name=f"{name}@p{i:02d}"
+            )
             for law, w, sup in SCAN_RUNS:
                 ss.add(man, law, w, sup, {"joint_speed_limit_deg_s": 135.0})
         sets.append(ss)
@@ -732,10 +887,17 @@ def _strip_pose(rows: Sequence[Mapping]) -> list[dict]:
 
 
 # ------------------------------------------------------------------------------ driver
-def reproduce(out_dir: str | Path = "results/reproduce", profiles: Sequence[str] = DEFAULT_PROFILES,
-              scan_profiles: Sequence[str] = DEFAULT_SCAN_PROFILES, n_poses: int = 30,
-              pose_seed: int = 2026, jobs: int | None = None, progress: bool = True,
-              rerun: bool = False, log: Callable[[str], None] = print) -> dict[str, Any]:
+def reproduce(
+    out_dir: str | Path = "results/reproduce",
+    profiles: Sequence[str] = DEFAULT_PROFILES,
+    scan_profiles: Sequence[str] = DEFAULT_SCAN_PROFILES,
+    n_poses: int = 30,
+    pose_seed: int = 2026,
+    jobs: int | None = None,
+    progress: bool = True,
+    rerun: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Run every study for ``profiles`` (robustness scan for ``scan_profiles``) and write the
     outputs under ``out_dir`` (see module doc). Returns the findings and the scan fractions."""
     t0 = time.perf_counter()
@@ -744,7 +906,7 @@ def reproduce(out_dir: str | Path = "results/reproduce", profiles: Sequence[str]
     profs = [load_profile(p) for p in profiles]
     scan_set = set(scan_profiles) & {p.name for p in profs}
     plan: dict[str, dict[str, Any]] = {}
-    all_specs: "OrderedDict[str, RunSpec]" = OrderedDict()
+    all_specs: OrderedDict[str, RunSpec] = OrderedDict()
     for prof in profs:
         TY = [prof.maneuver("T"), prof.maneuver("Y")]
         fixed, fuzzy = SpecSet(prof), SpecSet(prof)
@@ -755,8 +917,10 @@ def reproduce(out_dir: str | Path = "results/reproduce", profiles: Sequence[str]
         plan[prof.name] = {"fixed": fixed, "fuzzy": fuzzy, "poses": poses, "scans": scans}
         for ss in (fixed, fuzzy, *scans):
             all_specs.update(ss.specs)
-    log(f"reproduce: {len(all_specs)} runs for profiles {[p.name for p in profs]} "
-        f"(scan: {sorted(scan_set)}, {n_poses} poses)")
+    log(
+        f"reproduce: {len(all_specs)} runs for profiles {[p.name for p in profs]} "
+        f"(scan: {sorted(scan_set)}, {n_poses} poses)"
+    )
     grid = run_grid(list(all_specs.values()), out, jobs=jobs, progress=progress, rerun=rerun)
     if grid.failures:
         raise RuntimeError("reproduce: failed runs:\n  " + "\n  ".join(grid.failures.values()))
@@ -771,8 +935,11 @@ def reproduce(out_dir: str | Path = "results/reproduce", profiles: Sequence[str]
         write_csv(pd_ / "fixed_weight.csv", rows_fixed, CSV_COLUMNS)
         (pd_ / "fixed_weight.md").write_text(
             f"# Fixed-weight study (§6), profile {prof.name}\n\n{prof.description}\n\n"
-            + study_tables(rows_fixed, metrics=("Ef_integral_norm", "e_norm", "CE_norm",
-                                                "peak_speed_norm")) + "\n")
+            + study_tables(
+                rows_fixed, metrics=("Ef_integral_norm", "e_norm", "CE_norm", "peak_speed_norm")
+            )
+            + "\n"
+        )
         for m in ("T", "Y"):
             plot_sensitivity(rows_fixed, m, pd_ / f"sensitivity_{m}.png", prof.name)
         rows_fuzzy = _rows_for(by_key, P["fuzzy"].specs)
@@ -803,44 +970,90 @@ def reproduce(out_dir: str | Path = "results/reproduce", profiles: Sequence[str]
             (pd_ / "poses.json").write_text(json.dumps(P["poses"], indent=1))
     text = findings_markdown(profs, findings, scan_tables, n_poses, pose_seed, plan)
     (out / "findings.md").write_text(text)
-    log(f"reproduce: {grid.executed} runs executed, {grid.reused} reused, "
-        f"{time.perf_counter() - t0:.1f} s; report {out / 'findings.md'}")
+    log(
+        f"reproduce: {grid.executed} runs executed, {grid.reused} reused, "
+        f"{time.perf_counter() - t0:.1f} s; report {out / 'findings.md'}"
+    )
     return {"findings": findings, "scan": scan_tables, "grid": grid, "markdown": text}
 
 
 def _fuzzy_md(prof: Profile, rows, pts, inside) -> str:
-    head = ["maneuver", "W", "supervisor", "limit °/s", "stable", "E_f∫ norm", "e norm", "CE norm",
-            "peak °/s"]
+    head = [
+        "maneuver",
+        "W",
+        "supervisor",
+        "limit °/s",
+        "stable",
+        "E_f∫ norm",
+        "e norm",
+        "CE norm",
+        "peak °/s",
+    ]
     body = []
     for r in rows:
         if r["law"] == BASELINE:
             continue
-        body.append([r["maneuver"], r["weighting"], r["supervisor"].split("@")[0],
-                     fmt(float(r["supervisor"].split("@")[1]) if "@" in r["supervisor"] else 135.0),
-                     "U@" + fmt(r["t_unstable"], 3) if r["unstable"] else "yes",
-                     fmt(r["Ef_integral_norm"], 3), fmt(r["e_norm"], 3), fmt(r["CE_norm"], 3),
-                     fmt(r["peak_speed"], 3)])
-    t6 = [[p["W"], fmt(p["limit"]), str(p["case"]), "U" if p["unstable"] else "",
-           fmt(p["e_norm"], 3), fmt(p["CE_norm"], 3), fmt(p["peak_speed_norm"], 3),
-           "yes" if p["inside"] else ""] for p in pts]
-    return (f"# Fuzzy study (§7.3), profile {prof.name}\n\n{prof.description}\n\nRW-DE; the limit is "
-            "the supervisor's x* and the env's θ̇_max (W3). Normalised by the baseline.\n\n"
-            + markdown_table(head, body, [False] * 3 + [True] * 6)
-            + f"\n\n## Table VI analogue (Y): {inside}/{len(pts)} points inside e 0.65–0.97, "
-              "CE 1.4–3.4, peak 0.29–0.99\n\n"
-            + markdown_table(["W", "limit", "case", "U", "e", "CE", "peak", "inside"], t6,
-                             [False, True, True, False, True, True, True, False]) + "\n")
+        body.append(
+            [
+                r["maneuver"],
+                r["weighting"],
+                r["supervisor"].split("@")[0],
+                fmt(float(r["supervisor"].split("@")[1]) if "@" in r["supervisor"] else 135.0),
+                "U@" + fmt(r["t_unstable"], 3) if r["unstable"] else "yes",
+                fmt(r["Ef_integral_norm"], 3),
+                fmt(r["e_norm"], 3),
+                fmt(r["CE_norm"], 3),
+                fmt(r["peak_speed"], 3),
+            ]
+        )
+    t6 = [
+        [
+            p["W"],
+            fmt(p["limit"]),
+            str(p["case"]),
+            "U" if p["unstable"] else "",
+            fmt(p["e_norm"], 3),
+            fmt(p["CE_norm"], 3),
+            fmt(p["peak_speed_norm"], 3),
+            "yes" if p["inside"] else "",
+        ]
+        for p in pts
+    ]
+    return (
+        f"# Fuzzy study (§7.3), profile {prof.name}\n\n{prof.description}\n\nRW-DE; the limit is "
+        "the supervisor's x* and the env's θ̇_max (W3). Normalised by the baseline.\n\n"
+        + markdown_table(head, body, [False] * 3 + [True] * 6)
+        + f"\n\n## Table VI analogue (Y): {inside}/{len(pts)} points inside e 0.65–0.97, "
+        "CE 1.4–3.4, peak 0.29–0.99\n\n"
+        + markdown_table(
+            ["W", "limit", "case", "U", "e", "CE", "peak", "inside"],
+            t6,
+            [False, True, True, False, True, True, True, False],
+        )
+        + "\n"
+    )
 
 
 def findings_markdown(profs, findings, scan_tables, n_poses, seed, plan) -> str:
     names = [p.name for p in profs]
-    lines = ["# Reproduction findings (generated by `flexbase reproduce`)", "",
-             "Profiles: " + "; ".join(f"`{p.name}`: {p.description}" for p in profs), "",
-             "Verdict per profile (mechanical): reproduced = holds on every maneuver/case it is "
-             "stated for, partly = on some, not = on none, n/a = not checkable (e.g. the "
-             "compared runs are unstable). E_f∫ = time-integrated base energy normalised by the "
-             "baseline; U = unstable.", ""]
-    head = ["id", "section", "thesis", *[f"{n}: our number" for n in names], *[f"{n}" for n in names]]
+    lines = [
+        "# Reproduction findings (generated by `flexbase reproduce`)",
+        "",
+        "Profiles: " + "; ".join(f"`{p.name}`: {p.description}" for p in profs),
+        "",
+        "Verdict per profile (mechanical): reproduced = holds on every maneuver/case it is "
+        "stated for, partly = on some, not = on none, n/a = not checkable (e.g. the "
+        "compared runs are unstable). E_f∫ = time-integrated base energy normalised by the "
+        "baseline; U = unstable.",
+        "",
+    ]
+    head = [
+        "id",
+        "section",
+        "thesis",
+        *[f"{n}: our number" for n in names],
+        *[f"{n}" for n in names],
+    ]
     body = []
     for fid, sec, stmt in FINDINGS:
         cells = [fid, sec, stmt]
@@ -850,12 +1063,16 @@ def findings_markdown(profs, findings, scan_tables, n_poses, seed, plan) -> str:
     lines.append(markdown_table(head, body))
     lines.append("")
     if scan_tables:
-        lines += [f"## Robustness over {n_poses} seeded feasible poses (seed {seed})", "",
-                  "θ0 uniform in [-150°, 150°] per joint, nominal base angles in [30°, 90°] × "
-                  "[-130°, -70°]; feasible = T and Y complete under the baseline with "
-                  f"σ_min(J) ≥ {SCAN_SIGMA_MIN} m. Fraction of poses where the claim holds on "
-                  "every maneuver it is stated for (poses where it is not checkable, e.g. the "
-                  "compared runs unstable, count as not holding; their number in brackets).", ""]
+        lines += [
+            f"## Robustness over {n_poses} seeded feasible poses (seed {seed})",
+            "",
+            "θ0 uniform in [-150°, 150°] per joint, nominal base angles in [30°, 90°] × "
+            "[-130°, -70°]; feasible = T and Y complete under the baseline with "
+            f"σ_min(J) ≥ {SCAN_SIGMA_MIN} m. Fraction of poses where the claim holds on "
+            "every maneuver it is stated for (poses where it is not checkable, e.g. the "
+            "compared runs unstable, count as not holding; their number in brackets).",
+            "",
+        ]
         sn = [n for n in names if n in scan_tables]
         claims = list(next(iter(scan_tables.values())))
         tried = {n: plan[n]["poses"][-1]["tried"] if plan[n]["poses"] else 0 for n in sn}
@@ -868,6 +1085,14 @@ def findings_markdown(profs, findings, scan_tables, n_poses, seed, plan) -> str:
                 na = sum(any(v is None for v in d.values()) for d in hv)
                 cells.append(f"{ok}/{len(hv)} ({na} n/a)")
             body.append(cells)
-        lines.append(markdown_table(["claim", *[f"{n} (feasible: {len(plan[n]['poses'])} of {tried[n]} drawn)" for n in sn]], body))
+        lines.append(
+            markdown_table(
+                [
+                    "claim",
+                    *[f"{n} (feasible: {len(plan[n]['poses'])} of {tried[n]} drawn)" for n in sn],
+                ],
+                body,
+            )
+        )
         lines.append("")
     return "\n".join(lines)

@@ -57,9 +57,15 @@ def simulate(spec: RunSpec) -> dict[str, Any]:
     t0 = time.perf_counter()
     sup = supervisor_for(spec)
     # the env gets exactly the configs the key was computed from
-    env = gym.make("FlexBase-v1", maneuver=spec.maneuver, law=spec.law, weighting=spec.weighting,
-                   config=spec.env_config, model=spec.model_config,
-                   random_maneuver=load_random_config())
+    env = gym.make(
+        "FlexBase-v1",
+        maneuver=spec.maneuver,
+        law=spec.law,
+        weighting=spec.weighting,
+        config=spec.env_config,
+        model=spec.model_config,
+        random_maneuver=load_random_config(),
+    )
     try:
         rec = rollout(env, sup)
     finally:
@@ -80,8 +86,13 @@ def _result(spec: RunSpec, rec, elapsed_s: float) -> dict[str, Any]:
         "max_speed_deg_s": _round_list(np.rad2deg(np.max(np.abs(a["thetad"]), axis=1))),
         "tracking_error": _round_list(a["tracking_error"]),
     }
-    return {"key": spec.key, "spec": spec.as_dict(), "metrics": plain(m.as_dict()),
-            "history": hist, "elapsed_s": elapsed_s}
+    return {
+        "key": spec.key,
+        "spec": spec.as_dict(),
+        "metrics": plain(m.as_dict()),
+        "history": hist,
+        "elapsed_s": elapsed_s,
+    }
 
 
 #: supervisor types whose runs :func:`simulate_batch` steps together (stateless or per-row state,
@@ -99,23 +110,29 @@ def simulate_batch(specs: list[RunSpec]) -> list[dict[str, Any]]:
 
     for s in specs:
         if s.supervisor_config.get("type") not in BATCHED_TYPES:
-            raise ValueError(f"simulate_batch: supervisor type must be one of {BATCHED_TYPES}, "
-                             f"got {s.supervisor_config.get('type')!r} ({s.describe()})")
+            raise ValueError(
+                f"simulate_batch: supervisor type must be one of {BATCHED_TYPES}, "
+                f"got {s.supervisor_config.get('type')!r} ({s.describe()})"
+            )
     t0 = time.perf_counter()
-    recs = rollout_batch([supervisor_for(s) for s in specs], len(specs),
-                         maneuver=[s.maneuver for s in specs], law=[s.law for s in specs],
-                         weighting=[s.weighting for s in specs],
-                         config=[s.env_config for s in specs],
-                         model=[s.model_config for s in specs],
-                         random_maneuver=load_random_config())
+    recs = rollout_batch(
+        [supervisor_for(s) for s in specs],
+        len(specs),
+        maneuver=[s.maneuver for s in specs],
+        law=[s.law for s in specs],
+        weighting=[s.weighting for s in specs],
+        config=[s.env_config for s in specs],
+        model=[s.model_config for s in specs],
+        random_maneuver=load_random_config(),
+    )
     each = (time.perf_counter() - t0) / max(1, len(specs))
-    return [_result(s, r, each) for s, r in zip(specs, recs)]
+    return [_result(s, r, each) for s, r in zip(specs, recs, strict=True)]
 
 
 def execute_batch(specs: list[RunSpec], runs_dir: str | Path) -> list[dict[str, Any]]:
     """:func:`simulate_batch` and store each result atomically under ``runs_dir``."""
     results = simulate_batch(specs)
-    for spec, result in zip(specs, results):
+    for spec, result in zip(specs, results, strict=True):
         write_json_atomic(result_path(runs_dir, spec.key), result)
     return results
 

@@ -14,8 +14,9 @@ Result files store :meth:`RunSpec.as_dict` (plain JSON) under ``"spec"``.
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from flexbase_env.config import (
     EnvConfig,
@@ -53,18 +54,20 @@ class RunSpec:
     version: int = RESULT_VERSION
 
     def _content(self) -> dict[str, Any]:
-        return plain({
-            "version": self.version,
-            "supervisor": self.supervisor,
-            "supervisor_config": self.supervisor_config,
-            "supervisor_files": self.supervisor_files,
-            "maneuver": to_dict(self.maneuver),
-            "law": self.law,
-            "weighting": self.weighting,
-            "env_overrides": self.env_overrides,
-            "env_config": to_dict(self.env_config),
-            "model_config": to_dict(self.model_config),
-        })
+        return plain(
+            {
+                "version": self.version,
+                "supervisor": self.supervisor,
+                "supervisor_config": self.supervisor_config,
+                "supervisor_files": self.supervisor_files,
+                "maneuver": to_dict(self.maneuver),
+                "law": self.law,
+                "weighting": self.weighting,
+                "env_overrides": self.env_overrides,
+                "env_config": to_dict(self.env_config),
+                "model_config": to_dict(self.model_config),
+            }
+        )
 
     @functools.cached_property
     def key(self) -> str:
@@ -76,8 +79,15 @@ class RunSpec:
         """Hash of what the run shares with its baseline run."""
         c = self._content()
         env = {k: v for k, v in c["env_config"].items() if k not in AXES}
-        return digest({"version": c["version"], "maneuver": c["maneuver"], "env": env,
-                       "model": c["model_config"]}, 16)
+        return digest(
+            {
+                "version": c["version"],
+                "maneuver": c["maneuver"],
+                "env": env,
+                "model": c["model_config"],
+            },
+            16,
+        )
 
     @property
     def is_baseline(self) -> bool:
@@ -91,22 +101,37 @@ class RunSpec:
         return {**self._content(), "group": self.group, "key": self.key}
 
 
-def resolve_spec(supervisor: str | ResolvedSupervisor, maneuver: Any, law: str = "rw_de",
-                 weighting: str = "W1", env: Mapping[str, Any] | None = None) -> RunSpec:
+def resolve_spec(
+    supervisor: str | ResolvedSupervisor,
+    maneuver: Any,
+    law: str = "rw_de",
+    weighting: str = "W1",
+    env: Mapping[str, Any] | None = None,
+) -> RunSpec:
     """The :class:`RunSpec` of one run: ``supervisor`` a spec or a
     :func:`~flexbase.evaluate.supervisor_spec.resolve_supervisor` result, ``maneuver`` ``"T"``, ``"Y"``, a
     mapping or a ManeuverConfig, ``env`` overrides (any env config key but law/weighting). The
     baseline (supervisor or law ``"baseline"``) is keyed with γ = 0 and W1 (the weighting does
     not enter the baseline law)."""
-    env = check_env_overrides("env", env, AXES, "they are grid axes, set them with "
-                                                "'laws'/'weightings'")
+    env = check_env_overrides(
+        "env", env, AXES, "they are grid axes, set them with 'laws'/'weightings'"
+    )
     if supervisor == BASELINE or law == BASELINE:
         sup, law, weighting = resolve_supervisor(BASELINE), BASELINE, "W1"
     else:
-        sup = supervisor if isinstance(supervisor, ResolvedSupervisor) else resolve_supervisor(supervisor)
+        sup = (
+            supervisor
+            if isinstance(supervisor, ResolvedSupervisor)
+            else resolve_supervisor(supervisor)
+        )
     return RunSpec(
-        supervisor=sup.name, supervisor_config=dict(sup.config),
-        supervisor_files=dict(sup.files), maneuver=resolve_maneuver(maneuver), law=law,
-        weighting=weighting, env_overrides=env,
+        supervisor=sup.name,
+        supervisor_config=dict(sup.config),
+        supervisor_files=dict(sup.files),
+        maneuver=resolve_maneuver(maneuver),
+        law=law,
+        weighting=weighting,
+        env_overrides=env,
         env_config=load_env_config(None, law=law, weighting=weighting, **env),
-        model_config=load_model_config())
+        model_config=load_model_config(),
+    )

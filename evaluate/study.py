@@ -10,21 +10,31 @@ from __future__ import annotations
 
 import math
 import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from flexbase_env.config import REDUNDANCY_LAWS, WEIGHTINGS
 
 from .grid import build_grid
 from .pool import GridResult, run_grid
-from .supervisor_spec import BASELINE
 from .report import CSV_COLUMNS, fmt, markdown_table, metric_rows, write_csv
+from .supervisor_spec import BASELINE
 
 #: the thesis' set of fixed weights (§6) and the supervisor config names that hold them
 THESIS_GAMMAS: tuple[float, ...] = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
-_NAMES = {1e-5: "fixed_1e-5", 1e-3: "fixed_1e-3", 1e-2: "fixed_1e-2", 5e-2: "fixed_5e-2",
-          0.1: "fixed_0.1", 0.25: "fixed_0.25", 0.5: "fixed_0.5", 0.75: "fixed_0.75",
-          0.9: "fixed_0.9", 1.0: "fixed_1.0"}
+_NAMES = {
+    1e-5: "fixed_1e-5",
+    1e-3: "fixed_1e-3",
+    1e-2: "fixed_1e-2",
+    5e-2: "fixed_5e-2",
+    0.1: "fixed_0.1",
+    0.25: "fixed_0.25",
+    0.5: "fixed_0.5",
+    0.75: "fixed_0.75",
+    0.9: "fixed_0.9",
+    1.0: "fixed_1.0",
+}
 STUDY_LAWS: tuple[str, ...] = REDUNDANCY_LAWS
 STUDY_WEIGHTINGS: tuple[str, ...] = WEIGHTINGS
 #: the figures of the pivot tables in study.md (the first is printed)
@@ -36,8 +46,12 @@ def fixed_name(gamma: float) -> str:
     return _NAMES.get(float(gamma), f"fixed_{float(gamma):g}")
 
 
-def pivot(rows: Sequence[Mapping[str, Any]], maneuver: str, metric: str = "Ef_integral_norm",
-          gammas: Sequence[float] = THESIS_GAMMAS) -> tuple[list[str], list[list[str]]]:
+def pivot(
+    rows: Sequence[Mapping[str, Any]],
+    maneuver: str,
+    metric: str = "Ef_integral_norm",
+    gammas: Sequence[float] = THESIS_GAMMAS,
+) -> tuple[list[str], list[list[str]]]:
     """Law × W rows, γ columns of ``metric`` for one maneuver; an unstable run shows
     ``U@<t>`` (the time of the instability, s) instead of its (truncated) figure."""
     by = {}
@@ -66,8 +80,11 @@ def pivot(rows: Sequence[Mapping[str, Any]], maneuver: str, metric: str = "Ef_in
     return headers, body
 
 
-def study_tables(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = PIVOT_METRICS,
-                 gammas: Sequence[float] = THESIS_GAMMAS) -> str:
+def study_tables(
+    rows: Sequence[Mapping[str, Any]],
+    metrics: Sequence[str] = PIVOT_METRICS,
+    gammas: Sequence[float] = THESIS_GAMMAS,
+) -> str:
     """The Markdown text of the pivot tables, per maneuver and metric."""
     mans = list(dict.fromkeys(r["maneuver"] for r in rows))
     out = []
@@ -75,27 +92,39 @@ def study_tables(rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = PIV
         for m in mans:
             base = next(r for r in rows if r["maneuver"] == m and r["law"] == BASELINE)
             h, b = pivot(rows, m, metric, gammas)
-            out.append(f"### {m}: {metric}  (baseline: Ef_integral = {fmt(base['Ef_integral'])} J·s, "
-                       f"peak speed = {fmt(base['peak_speed'])} deg/s, e = {fmt(base['e'])} m; "
-                       "U@t = unstable at t s)")
+            out.append(
+                f"### {m}: {metric}  (baseline: Ef_integral = {fmt(base['Ef_integral'])} J·s, "
+                f"peak speed = {fmt(base['peak_speed'])} deg/s, e = {fmt(base['e'])} m; "
+                "U@t = unstable at t s)"
+            )
             out.append("")
             out.append(markdown_table(h, b, [False, False] + [True] * (len(h) - 2)))
             out.append("")
     return "\n".join(out)
 
 
-def run_study(out_dir: str | Path | None = None, jobs: int | None = None,
-              maneuvers: Sequence[Any] = ("T", "Y"), **kwargs: Any) -> list[dict]:
+def run_study(
+    out_dir: str | Path | None = None,
+    jobs: int | None = None,
+    maneuvers: Sequence[Any] = ("T", "Y"),
+    **kwargs: Any,
+) -> list[dict]:
     """Run the fixed-weight study and return its metric rows (see :func:`study`)."""
     return study(out_dir, jobs, maneuvers, **kwargs)[0]
 
 
-def study(out_dir: str | Path | None = None, jobs: int | None = None,
-          maneuvers: Sequence[Any] = ("T", "Y"), laws: Sequence[str] = STUDY_LAWS,
-          weightings: Sequence[str] = STUDY_WEIGHTINGS,
-          gammas: Sequence[float] = THESIS_GAMMAS, env: Mapping[str, Any] | None = None,
-          progress: bool = False, rerun: bool = False, write: bool = True,
-          ) -> tuple[list[dict], GridResult]:
+def study(
+    out_dir: str | Path | None = None,
+    jobs: int | None = None,
+    maneuvers: Sequence[Any] = ("T", "Y"),
+    laws: Sequence[str] = STUDY_LAWS,
+    weightings: Sequence[str] = STUDY_WEIGHTINGS,
+    gammas: Sequence[float] = THESIS_GAMMAS,
+    env: Mapping[str, Any] | None = None,
+    progress: bool = False,
+    rerun: bool = False,
+    write: bool = True,
+) -> tuple[list[dict], GridResult]:
     """Run the fixed-weight study; return its metric rows (see
     :func:`flexbase.evaluate.report.metric_rows`; the baseline row of each maneuver first, normalised
     figures = 1).
@@ -125,5 +154,7 @@ def study(out_dir: str | Path | None = None, jobs: int | None = None,
         write_csv(out / "study.csv", rows, CSV_COLUMNS)
         (out / "study.md").write_text(
             "# Fixed-weight study (thesis §6), normalised by the baseline run\n\n"
-            + study_tables(rows, gammas=gammas) + "\n")
+            + study_tables(rows, gammas=gammas)
+            + "\n"
+        )
     return rows, grid

@@ -8,8 +8,9 @@ directory (:func:`flexbase.supervisors.registry.load_supervisor_config`); ``"bas
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from flexbase_env.config import ConfigError
 
@@ -48,8 +49,12 @@ def loaded_files(config: Mapping[str, Any]) -> list[str]:
 def resolve_supervisor(spec: str) -> ResolvedSupervisor:
     """The :class:`ResolvedSupervisor` of a spec. Raises :class:`SupervisorUnavailable` for a
     PPO policy whose files do not exist, ConfigError for an unknown or invalid spec."""
-    from flexbase.supervisors.registry import (config_dict, load_supervisor_config, parse_supervisor_config,
-                                      supervisor_name)
+    from flexbase.supervisors.registry import (
+        config_dict,
+        load_supervisor_config,
+        parse_supervisor_config,
+        supervisor_name,
+    )
 
     if spec == BASELINE:
         return ResolvedSupervisor(BASELINE, {"type": "fixed", "gamma": BASELINE_GAMMA})

@@ -18,14 +18,29 @@ from ._numba_cache import configure as _configure_numba_cache
 NUMBA_CACHE_DIR = _configure_numba_cache()
 
 from .config import (  # noqa: E402
-    V0_ENV_SETTINGS, ConfigError, EnvConfig, ManeuverConfig, ModelConfig, RandomManeuverConfig,
+    V0_ENV_SETTINGS,
+    ConfigError,
+    EnvConfig,
+    ManeuverConfig,
+    ModelConfig,
+    RandomManeuverConfig,
 )
 from .env import FlexBaseEnv  # noqa: E402
 from .laws import LAWS, WEIGHTINGS  # noqa: E402
 from .model import FlexBaseModel  # noqa: E402
 
-__all__ = ["ConfigError", "EnvConfig", "FlexBaseEnv", "FlexBaseModel", "LAWS", "ManeuverConfig",
-           "ModelConfig", "RandomManeuverConfig", "V0_ENV_SETTINGS", "WEIGHTINGS"]
+__all__ = [
+    "ConfigError",
+    "EnvConfig",
+    "FlexBaseEnv",
+    "FlexBaseModel",
+    "LAWS",
+    "ManeuverConfig",
+    "ModelConfig",
+    "RandomManeuverConfig",
+    "V0_ENV_SETTINGS",
+    "WEIGHTINGS",
+]
 __version__ = "0.1.0"
 
 # No registry TimeLimit: the episode length depends on the maneuver (duration_factor * T_m) and
@@ -34,5 +49,9 @@ __version__ = "0.1.0"
 _VERSIONS = {"FlexBase-v0": {"defaults": dict(V0_ENV_SETTINGS)}, "FlexBase-v1": {}}
 for _id, _kwargs in _VERSIONS.items():
     if _id not in registry:
-        register(id=_id, entry_point="flexbase_env.env:FlexBaseEnv",
-                 vector_entry_point="flexbase_env.vector:FlexBaseVectorEnv", kwargs=_kwargs)
+        register(
+            id=_id,
+            entry_point="flexbase_env.env:FlexBaseEnv",
+            vector_entry_point="flexbase_env.vector:FlexBaseVectorEnv",
+            kwargs=_kwargs,
+        )

@@ -34,12 +34,12 @@ import re
 import textwrap
 import types
 import typing
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Literal, Mapping, TypeVar
+from typing import Any, Literal, TypeVar
 
 import yaml
-
 from flexbase.configs import CONFIG_DIR
 
 T = TypeVar("T")
@@ -63,15 +63,20 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.yaml_implicit_resolvers = {
     k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
-    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                   |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                   |[-+]?\.(?:inf|Inf|INF)
-                  |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."))
+                  |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
 
 
 def parse_yaml(text: str, source: str = "<string>") -> Any:
@@ -94,8 +99,9 @@ def read_yaml(path: str | Path, what: str = "config") -> dict:
     return copy.deepcopy(_read_yaml(str(p.resolve()), p.stat().st_mtime_ns))
 
 
-def write_yaml(path: str | Path, data: Mapping[str, Any], header: str = "",
-               flow: bool | None = False) -> Path:
+def write_yaml(
+    path: str | Path, data: Mapping[str, Any], header: str = "", flow: bool | None = False
+) -> Path:
     """Write a mapping as YAML (keys in order; ``header`` lines as comments) atomically: a
     temporary file beside ``path``, then a rename. Read back by :func:`read_yaml`."""
     path = Path(path)
@@ -120,17 +126,41 @@ def _read_yaml(path: str, _mtime_ns: int) -> dict:
 
 
 # ------------------------------------------------------------------------------ field specs
-def _rng(lo: float | None = None, hi: float | None = None, *, lo_open=False, hi_open=False,
-         length: int | None = None, choices: tuple | None = None, nonempty: bool = False,
-         check: Callable[[str, Any], Any] | None = None, doc: str = "",
-         required: bool = False) -> dict:
-    return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "length": length,
-            "choices": choices, "nonempty": nonempty, "check": check, "doc": doc,
-            "required": required}
+def _rng(
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open=False,
+    hi_open=False,
+    length: int | None = None,
+    choices: tuple | None = None,
+    nonempty: bool = False,
+    check: Callable[[str, Any], Any] | None = None,
+    doc: str = "",
+    required: bool = False,
+) -> dict:
+    return {
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+        "length": length,
+        "choices": choices,
+        "nonempty": nonempty,
+        "check": check,
+        "doc": doc,
+        "required": required,
+    }
 
 
-def setting(default: Any = dataclasses.MISSING, lo: float | None = None, hi: float | None = None,
-            *, default_factory: Any = dataclasses.MISSING, **kw: Any) -> Any:
+def setting(
+    default: Any = dataclasses.MISSING,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    default_factory: Any = dataclasses.MISSING,
+    **kw: Any,
+) -> Any:
     """A config field: its default (or ``default_factory``; none = required), the allowed
     range ``[lo, hi]`` (``lo_open``/``hi_open`` exclude an end), ``length`` of a list,
     ``choices`` of a string, ``nonempty`` for a list, a ``check(path, value) -> value`` run after
@@ -168,16 +198,25 @@ def _check_number(path: str, v: Any, m: Mapping) -> float:
         raise ConfigError(f"{path}: expected a number {_range_text(m)}, got {v!r}")
     v = float(v)
     lo, hi = m["lo"], m["hi"]
-    bad = (not math.isfinite(v)
-           or (lo is not None and (v < lo or (m["lo_open"] and v == lo)))
-           or (hi is not None and (v > hi or (m["hi_open"] and v == hi))))
+    bad = (
+        not math.isfinite(v)
+        or (lo is not None and (v < lo or (m["lo_open"] and v == lo)))
+        or (hi is not None and (v > hi or (m["hi_open"] and v == hi)))
+    )
     if bad:
         raise ConfigError(f"{path}: must be a finite number {_range_text(m)}, got {v!r}")
     return v
 
 
-def number(path: str, v: Any, lo: float | None = None, hi: float | None = None, *,
-           lo_open: bool = False, hi_open: bool = False) -> float:
+def number(
+    path: str,
+    v: Any,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float:
     """``v`` as a finite float in the range, else a ConfigError naming ``path`` and the range
     (for the ``check`` functions of fields whose type is not a plain number)."""
     return _check_number(path, v, _rng(lo, hi, lo_open=lo_open, hi_open=hi_open))
@@ -259,7 +298,9 @@ def _convert_type(path: str, tp: Any, v: Any, m: Mapping) -> Any:
             if not isinstance(k, str):
                 raise ConfigError(f"{path}: keys must be strings, got {k!r}")
             if m.get("choices") and k not in m["choices"]:
-                raise ConfigError(f"{path}: unknown key {k!r}; allowed keys are {list(m['choices'])}")
+                raise ConfigError(
+                    f"{path}: unknown key {k!r}; allowed keys are {list(m['choices'])}"
+                )
             out[k] = _convert(f"{path}.{k}", inner, x, item)
         if m.get("nonempty") and not out:
             raise ConfigError(f"{path}: must not be empty")
@@ -284,7 +325,7 @@ def _convert_type(path: str, tp: Any, v: Any, m: Mapping) -> Any:
     raise TypeError(f"unsupported config field type {tp!r} at {path}")  # programming error
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _hints(cls: type) -> dict:
     return typing.get_type_hints(cls)
 
@@ -309,8 +350,9 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, path: str = "") -> T
         sub = f"{path}.{key}" if path else key
         if key in data:
             kwargs[key] = _convert(sub, hints[key], data[key], f.metadata or _rng())
-        elif (f.metadata or {}).get("required") or (f.default is dataclasses.MISSING
-                                                     and f.default_factory is dataclasses.MISSING):
+        elif (f.metadata or {}).get("required") or (
+            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        ):
             raise ConfigError(f"{sub}: required key is missing")
     obj = cls(**kwargs)
     check = getattr(obj, "_check", None)
@@ -361,7 +403,9 @@ def _yaml_lines(obj: Any, indent: int, lines: list[str], width: int = 100) -> No
         v = getattr(obj, f.name)
         doc = (f.metadata or {}).get("doc", "")
         sub = v if dataclasses.is_dataclass(v) else None
-        text = f"{pad}{f.name}:" if sub is not None else f"{pad}{f.name}: {_yaml_scalar(to_dict(v))}"
+        text = (
+            f"{pad}{f.name}:" if sub is not None else f"{pad}{f.name}: {_yaml_scalar(to_dict(v))}"
+        )
         items.append((text, doc, sub))
     col = max([len(t) for t, d, _ in items if len(t) + len(d) + 4 <= width] or [0]) + 2
     for text, doc, sub in items:
@@ -424,11 +468,13 @@ class ManeuverConfig:
     name: str = "custom"
     payload_mass: float = setting(0.0, 0.0, PAYLOAD_MAX, required=True, doc="kg")
     payload_inertia: float = setting(0.0, 0.0, PAYLOAD_INERTIA_MAX, doc="kg m^2")
-    d_m: tuple[float, ...] = setting((0.0, 0.0), -4.0, 4.0, length=2, required=True,
-                                     doc="m, in {X0}")
+    d_m: tuple[float, ...] = setting(
+        (0.0, 0.0), -4.0, 4.0, length=2, required=True, doc="m, in {X0}"
+    )
     T_m: float = setting(3.0, T_M_MIN, 600.0, required=True, doc="s")
-    robot_initial_deg: typing.Optional[tuple[float, ...]] = field(
-        default=None, metadata=_rng(-360.0, 360.0, length=3))
+    robot_initial_deg: tuple[float, ...] | None = field(
+        default=None, metadata=_rng(-360.0, 360.0, length=3)
+    )
 
 
 @dataclass(frozen=True)
@@ -436,11 +482,11 @@ class RandomManeuverConfig:
     """Ranges of the seeded random-maneuver generator (uniform in each range). Paths that leave
     the workspace band (0.35 m .. 1.85 m from the robot base) are redrawn."""
 
-    payload_mass: tuple[float, ...] = setting((0.0, 1200.0), 0.0, PAYLOAD_MAX, length=2,
-                                              doc="kg")
+    payload_mass: tuple[float, ...] = setting((0.0, 1200.0), 0.0, PAYLOAD_MAX, length=2, doc="kg")
     distance: tuple[float, ...] = setting((0.2, 1.15), 0.0, 4.0, length=2, doc="m, |d_m|")
-    direction_deg: tuple[float, ...] = setting((135.0, 225.0), -360.0, 360.0, length=2,
-                                               doc="direction of d_m in {X0}")
+    direction_deg: tuple[float, ...] = setting(
+        (135.0, 225.0), -360.0, 360.0, length=2, doc="direction of d_m in {X0}"
+    )
     T_m: tuple[float, ...] = setting((2.5, 4.5), T_M_MIN, 600.0, length=2, doc="s")
 
     def _check(self, path: str) -> None:
@@ -448,7 +494,9 @@ class RandomManeuverConfig:
         for key in ("payload_mass", "distance", "direction_deg", "T_m"):
             lo, hi = getattr(self, key)
             if lo > hi:
-                raise ConfigError(f"{pre}{key}: expected [low, high] with low <= high, got {[lo, hi]}")
+                raise ConfigError(
+                    f"{pre}{key}: expected [low, high] with low <= high, got {[lo, hi]}"
+                )
 
 
 @dataclass(frozen=True)
@@ -462,18 +510,27 @@ class RewardConfig:
     speed_weight: float = setting(10.0, 0.0, doc="w_theta")
     termination_weight: float = setting(5.0, 0.0, doc="w_term, per remaining step")
     baseline_subtract: bool = setting(
-        False, doc="energy term E_f - E_f,baseline(t) instead of E_f (same optimum)")
+        False, doc="energy term E_f - E_f,baseline(t) instead of E_f (same optimum)"
+    )
     speed_margin: float = setting(
-        0.0, 0.0, 1.0, hi_open=True,
-        doc="speed penalty from (1 - speed_margin) * theta_dot_max on (0: at the limit)")
+        0.0,
+        0.0,
+        1.0,
+        hi_open=True,
+        doc="speed penalty from (1 - speed_margin) * theta_dot_max on (0: at the limit)",
+    )
 
 
 #: the settings of ``FlexBase-v0`` that differ from the :class:`EnvConfig` defaults (those of
 #: ``FlexBase-v1``, the thesis reading, docs/REPRODUCTION.md): B⁺ Euclidean in the joint
 #: torques, the law sampled at the env step, RK4 with 4 sub-steps. ``FlexBase-v0`` is
 #: registered with them, so it gives the episodes of 0.1.0.
-V0_ENV_SETTINGS: dict[str, Any] = {"wrench_metric": "joint", "modal_mass": "structure",
-                                   "control_dt": None, "substeps": 4}
+V0_ENV_SETTINGS: dict[str, Any] = {
+    "wrench_metric": "joint",
+    "modal_mass": "structure",
+    "control_dt": None,
+    "substeps": 4,
+}
 
 
 @dataclass(frozen=True)
@@ -483,44 +540,73 @@ class EnvConfig:
     γ chosen every 10 ms). ``FlexBase-v0`` overrides :data:`V0_ENV_SETTINGS`."""
 
     law: str = setting("rw_de", choices=LAWS, doc=" | ".join(LAWS) + "   (Table III)")
-    weighting: str = setting("W1", choices=WEIGHTINGS,
-                             doc="W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)")
-    dt: float = setting(0.01, 1e-4, 0.05,
-                        doc="s, env step: the supervisor's decision period (gamma held over it); "
-                            "in [1e-4, 0.05]: at most 0.05 so that a decision resolves the fastest "
-                            "base mode (23.3 rad/s unloaded, period 0.27 s); episodes are capped "
-                            "at 1e6 steps")
-    control_dt: typing.Optional[float] = setting(
-        0.001, 0.0, 1.0, lo_open=True,
+    weighting: str = setting(
+        "W1", choices=WEIGHTINGS, doc="W1 = M_tt(theta) | W2 = M_tt(theta0) | W3 (eq. 121)"
+    )
+    dt: float = setting(
+        0.01,
+        1e-4,
+        0.05,
+        doc="s, env step: the supervisor's decision period (gamma held over it); "
+        "in [1e-4, 0.05]: at most 0.05 so that a decision resolves the fastest "
+        "base mode (23.3 rad/s unloaded, period 0.27 s); episodes are capped "
+        "at 1e6 steps",
+    )
+    control_dt: float | None = setting(
+        0.001,
+        0.0,
+        1.0,
+        lo_open=True,
         doc="s, sampling time Dt of the redundancy law (eqs. 103, 111, 117; gain gamma/Dt; "
-            "theta_dd held over it); dt must be an integer multiple n*control_dt; null = dt "
-            "(FlexBase-v0)")
+        "theta_dd held over it); dt must be an integer multiple n*control_dt; null = dt "
+        "(FlexBase-v0)",
+    )
     substeps: int = setting(1, 1, 1000, doc="RK4 sub-steps per sampling period (FlexBase-v0: 4)")
     duration_factor: float = setting(
-        2.0, 1.0, 100.0, doc="episode length = duration_factor * T_m (maneuver + settling)")
+        2.0, 1.0, 100.0, doc="episode length = duration_factor * T_m (maneuver + settling)"
+    )
     joint_speed_limit_deg_s: float = setting(
-        135.0, 0.0, 10000.0, lo_open=True,
-        doc="theta_dot_max (W3, observation scaling, reward penalty)")
+        135.0,
+        0.0,
+        10000.0,
+        lo_open=True,
+        doc="theta_dot_max (W3, observation scaling, reward penalty)",
+    )
     hard_speed_limit_deg_s: float = setting(
-        360.0, 0.0, 100000.0, lo_open=True,
-        doc='"unstable": a joint speed beyond this ends the episode')
+        360.0,
+        0.0,
+        100000.0,
+        lo_open=True,
+        doc='"unstable": a joint speed beyond this ends the episode',
+    )
     sigma_min_tol: float = setting(
-        1e-3, 0.0, doc="m; smallest singular value of J below this ends the episode")
+        1e-3, 0.0, doc="m; smallest singular value of J below this ends the episode"
+    )
     pinv_rtol: float = setting(
-        1e-8, 0.0, 1.0, doc="J+ by SVD: singular values below pinv_rtol * sigma_max dropped")
+        1e-8, 0.0, 1.0, doc="J+ by SVD: singular values below pinv_rtol * sigma_max dropped"
+    )
     b_rtol: float = setting(1e-9, 0.0, 1.0, doc="B+ = 0 when ||B|| <= b_rtol * ||M_ptheta||_F")
     w3_ratio_max: float = setting(
-        0.999, 0.0, 1.0, lo_open=True, hi_open=True,
-        doc="|theta_dot_i| / theta_dot_max is capped here inside W3")
+        0.999,
+        0.0,
+        1.0,
+        lo_open=True,
+        hi_open=True,
+        doc="|theta_dot_i| / theta_dot_max is capped here inside W3",
+    )
     wrench_metric: str = setting(
-        "modal", choices=("joint", "modal"),
+        "modal",
+        choices=("joint", "modal"),
         doc="metric of the least squares B+ solves (eqs. 82, 118-120): joint B+ = B^T/(B^T B) "
-            "(FlexBase-v0) | modal B+ = B^T M^-1/(B^T M^-1 B)")
+        "(FlexBase-v0) | modal B+ = B^T M^-1/(B^T M^-1 B)",
+    )
     modal_mass: str = setting(
-        "structure", choices=("structure", "coupled"),
+        "structure",
+        choices=("structure", "coupled"),
         doc="modal metric only: M that defines the base modes, structure = the base links "
-            "without the robot (App. B) | coupled = M_pp(q0) with robot and payload (the modes "
-            "of today's damping)")
+        "without the robot (App. B) | coupled = M_pp(q0) with robot and payload (the modes "
+        "of today's damping)",
+    )
     reward: RewardConfig = setting(default_factory=RewardConfig)
 
     @property
@@ -541,11 +627,13 @@ class EnvConfig:
                 raise ConfigError(
                     f"{pre}control_dt: dt ({self.dt}) must be an integer multiple of control_dt "
                     f"(dt = n*control_dt, n >= 1), got control_dt = {self.control_dt} (n = {n:.6g});"
-                    f" give a dt that is a multiple of it, or control_dt too (null = dt)")
+                    f" give a dt that is a multiple of it, or control_dt too (null = dt)"
+                )
         if self.hard_speed_limit_deg_s < self.joint_speed_limit_deg_s:
             raise ConfigError(
                 f"{pre}hard_speed_limit_deg_s: must be >= joint_speed_limit_deg_s "
-                f"({self.joint_speed_limit_deg_s}), got {self.hard_speed_limit_deg_s}")
+                f"({self.joint_speed_limit_deg_s}), got {self.hard_speed_limit_deg_s}"
+            )
 
 
 def load_model_config(source: str | Path | Mapping | ModelConfig | None = None) -> ModelConfig:
@@ -558,8 +646,11 @@ def load_model_config(source: str | Path | Mapping | ModelConfig | None = None) 
     return from_dict(ModelConfig, data, "model")
 
 
-def load_env_config(source: str | Path | Mapping | EnvConfig | None = None,
-                    defaults: Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
+def load_env_config(
+    source: str | Path | Mapping | EnvConfig | None = None,
+    defaults: Mapping[str, Any] | None = None,
+    **overrides: Any,
+) -> EnvConfig:
     """Env config from a YAML file or a mapping plus keyword overrides; keys that neither
     gives take ``defaults`` (a registered env version's settings, e.g. :data:`V0_ENV_SETTINGS`),
     then the :class:`EnvConfig` defaults. A full :class:`EnvConfig` ``source`` ignores
@@ -580,16 +671,22 @@ def load_env_config(source: str | Path | Mapping | EnvConfig | None = None,
     return from_dict(EnvConfig, data, "env")
 
 
-def check_env_overrides(path: str, v: Any, reserved: tuple[str, ...] = ("law", "weighting"),
-                        hint: str = "they are set elsewhere") -> dict:
+def check_env_overrides(
+    path: str,
+    v: Any,
+    reserved: tuple[str, ...] = ("law", "weighting"),
+    hint: str = "they are set elsewhere",
+) -> dict:
     """A mapping of :class:`EnvConfig` overrides (``None`` is ``{}``), validated as a whole by
     :func:`load_env_config`; ``reserved`` keys are refused with ``hint``. Returns a copy of the
     mapping as given (the caller's overrides, not the completed config)."""
     if v is None:
         return {}
     if not isinstance(v, Mapping):
-        raise ConfigError(f"{path}: expected a mapping of env config keys "
-                          f"(see configs/env/default.yaml), got {v!r}")
+        raise ConfigError(
+            f"{path}: expected a mapping of env config keys "
+            f"(see configs/env/default.yaml), got {v!r}"
+        )
     bad = sorted(set(v) & set(reserved))
     if bad:
         raise ConfigError(f"{path}: {bad}: {hint}, not as env overrides")
@@ -602,22 +699,28 @@ def check_env_overrides(path: str, v: Any, reserved: tuple[str, ...] = ("law", "
 
 #: the YAML files generated from the dataclass defaults: path under configs/ -> (class, header)
 GENERATED_DEFAULTS: dict[str, tuple[str, str]] = {
-    "env/default.yaml": ("flexbase_env.config:EnvConfig",
-                         "Defaults of FlexBase-v1 (flexbase_env.config.EnvConfig), generated by\n"
-                         "`python -m flexbase.configs`: edit the dataclass, not this file.\n"
-                         "Any key can be given to gym.make / FlexBaseEnv as a keyword.\n"
-                         "FlexBase-v0 differs in wrench_metric: joint, control_dt: null,\n"
-                         "substeps: 4 (flexbase_env.config.V0_ENV_SETTINGS)."),
-    "maneuvers/random.yaml": ("flexbase_env.config:RandomManeuverConfig",
-                              "Ranges of the seeded random-maneuver generator (uniform draws;\n"
-                              "flexbase_env.config.RandomManeuverConfig), generated by\n"
-                              "`python -m flexbase.configs`. Paths that leave the workspace\n"
-                              "band (0.35 m .. 1.85 m from the robot base) are redrawn."),
-    "evaluate/default.yaml": ("flexbase.evaluate.config:EvaluateConfig",
-                              "Defaults of `flexbase evaluate` (flexbase.evaluate.config.EvaluateConfig),\n"
-                              "generated by `python -m flexbase.configs`. A user file given with\n"
-                              "--config overrides any of these keys. The baseline law (u = 0) of\n"
-                              "every maneuver is always run: every row is normalised by it."),
+    "env/default.yaml": (
+        "flexbase_env.config:EnvConfig",
+        "Defaults of FlexBase-v1 (flexbase_env.config.EnvConfig), generated by\n"
+        "`python -m flexbase.configs`: edit the dataclass, not this file.\n"
+        "Any key can be given to gym.make / FlexBaseEnv as a keyword.\n"
+        "FlexBase-v0 differs in wrench_metric: joint, control_dt: null,\n"
+        "substeps: 4 (flexbase_env.config.V0_ENV_SETTINGS).",
+    ),
+    "maneuvers/random.yaml": (
+        "flexbase_env.config:RandomManeuverConfig",
+        "Ranges of the seeded random-maneuver generator (uniform draws;\n"
+        "flexbase_env.config.RandomManeuverConfig), generated by\n"
+        "`python -m flexbase.configs`. Paths that leave the workspace\n"
+        "band (0.35 m .. 1.85 m from the robot base) are redrawn.",
+    ),
+    "evaluate/default.yaml": (
+        "flexbase.evaluate.config:EvaluateConfig",
+        "Defaults of `flexbase evaluate` (flexbase.evaluate.config.EvaluateConfig),\n"
+        "generated by `python -m flexbase.configs`. A user file given with\n"
+        "--config overrides any of these keys. The baseline law (u = 0) of\n"
+        "every maneuver is always run: every row is normalised by it.",
+    ),
 }
 
 

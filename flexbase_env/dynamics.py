@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .params import N, P_D, P_G, P_GM, P_K, P_LEN, P_MU, P_QNOM
+from .params import P_D, P_G, P_GM, P_K, P_LEN, P_MU, P_QNOM, N
 
 _JIT = dict(cache=True, nogil=True, fastmath=False)
 
@@ -99,7 +99,7 @@ def chain_terms(prm, q, qd, M, h, g):
 def chain_terms_into(prm, q, qd, M, h, g, ws):
     """:func:`chain_terms` with the work arrays ``ws`` of :func:`chain_scratch` (no allocation)."""
     A = ws[:N]
-    R = ws[N:2 * N]
+    R = ws[N : 2 * N]
     c = ws[2 * N]
     s = ws[2 * N + 1]
     phid = ws[2 * N + 2]

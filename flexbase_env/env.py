@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -10,6 +11,7 @@ from gymnasium import spaces
 
 from . import observation as O
 from .config import (
+    ConfigError,
     EnvConfig,
     ManeuverConfig,
     ModelConfig,
@@ -17,14 +19,30 @@ from .config import (
     load_env_config,
     load_model_config,
 )
-from .config import ConfigError
 from .maneuver import check_reach, load_random_config, resolve_maneuver
 from .model import FlexBaseModel
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, P_LAW,
+    D_BNORM,
+    D_EF,
+    D_ERR,
+    D_SIGMA,
+    D_TAU,
+    D_TAUSQ,
+    D_THD_PEAK,
+    D_THDD,
+    D_U,
+    N_DIAG,
+    P_LAW,
 )
-from .simulator import OK, STATUS_NAMES, advance, episode_params, reset_diagnostics, run_episode
-from .simulator import fill_observation
+from .simulator import (
+    OK,
+    STATUS_NAMES,
+    advance,
+    episode_params,
+    fill_observation,
+    reset_diagnostics,
+    run_episode,
+)
 from .task import Reward
 
 _BASELINE_CACHE: dict[bytes, tuple[float, np.ndarray]] = {}
@@ -52,8 +70,9 @@ class FlexBaseEnv(gym.Env):
     | 0   | γ, weight of u_SRM in eq. (100) | 0   | 1   |
 
     ``Box(0, 1, (1,), float32)``. Values outside [0, 1] are clipped to it; a non-finite action
-    raises ``ValueError``, a non-numeric one (a string, ``None``, a bool) ``TypeError``. γ = 1: every law reduces to the joint-speed-minimising u_SRM (eq. 104);
-    γ → 0: pure base-vibration control (GPM → baseline, MM-family → feedback linearisation).
+    raises ``ValueError``, a non-numeric one (a string, ``None``, a bool) ``TypeError``.
+    γ = 1: every law reduces to the joint-speed-minimising u_SRM (eq. 104); γ → 0: pure
+    base-vibration control (GPM → baseline, MM-family → feedback linearisation).
 
     ## Observation Space
 
@@ -87,7 +106,8 @@ class FlexBaseEnv(gym.Env):
     an episode early never pays. Defaults w_E = 1, w_θ = 10, w_term = 5 (``reward`` in the
     config). ``info`` carries every term (``reward_energy``, ``reward_speed``,
     ``reward_termination``), ``tau`` (of the last control period), ``tau_sq`` (mean τᵀτ over the
-    control periods of the step) and ``thetad_peak`` (largest |θ̇_i| at their ends). With ``reward.baseline_subtract: true`` the energy term uses
+    control periods of the step) and ``thetad_peak`` (largest |θ̇_i| at their ends). With
+    ``reward.baseline_subtract: true`` the energy term uses
     E_f(t) − E_f,base(t) (the baseline run at the same step) instead of E_f(t): the return
     changes by a per-maneuver constant, so the optimal policy is the same, but returns no longer
     vary with the maneuver's difficulty (lower-variance learning signal).
@@ -120,7 +140,7 @@ class FlexBaseEnv(gym.Env):
     | ``config`` | ``EnvConfig()`` (listed in ``configs/env/default.yaml``) | ``EnvConfig``, YAML path or mapping |
     | ``random_maneuver`` | ``RandomManeuverConfig()`` (``configs/maneuvers/random.yaml``) | ranges of the generator |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` |
-    | ``defaults`` | ``None`` | ``EnvConfig`` values for the keys neither ``config`` nor a keyword gives (``FlexBase-v0`` registers ``V0_ENV_SETTINGS`` here) |
+    | ``defaults`` | ``None`` | ``EnvConfig`` values for keys not given otherwise (v0: ``V0_ENV_SETTINGS``) |
     | ``**overrides`` | | any ``EnvConfig`` key, e.g. ``dt=0.005``, ``joint_speed_limit_deg_s=90`` |
 
     ``reset(options={"maneuver": ...})`` switches the maneuver for that episode.
@@ -152,12 +172,18 @@ class FlexBaseEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
-    def __init__(self, maneuver: Any = "T", law: str | None = None, weighting: str | None = None,
-                 model: ModelConfig | str | Mapping | None = None,
-                 config: EnvConfig | str | Mapping | None = None,
-                 random_maneuver: RandomManeuverConfig | Mapping | None = None,
-                 render_mode: str | None = None, defaults: Mapping[str, Any] | None = None,
-                 **overrides: Any) -> None:
+    def __init__(
+        self,
+        maneuver: Any = "T",
+        law: str | None = None,
+        weighting: str | None = None,
+        model: ModelConfig | str | Mapping | None = None,
+        config: EnvConfig | str | Mapping | None = None,
+        random_maneuver: RandomManeuverConfig | Mapping | None = None,
+        render_mode: str | None = None,
+        defaults: Mapping[str, Any] | None = None,
+        **overrides: Any,
+    ) -> None:
         if law is not None:
             overrides["law"] = law
         if weighting is not None:
@@ -166,8 +192,10 @@ class FlexBaseEnv(gym.Env):
         self.model_config: ModelConfig = load_model_config(model)
         self.random_config = load_random_config(random_maneuver)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: must be None or one of {self.metadata['render_modes']}, "
-                             f"got {render_mode!r}")
+            raise ValueError(
+                f"render_mode: must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
         self.render_mode = render_mode
         self._maneuver_spec = maneuver
         self.reward_fn = Reward(self.config.reward)
@@ -175,8 +203,10 @@ class FlexBaseEnv(gym.Env):
         self.observation_space = spaces.Box(*O.bounds(), (O.OBS_DIM,), np.float32)
         self._hard_limit = float(np.deg2rad(self.config.hard_speed_limit_deg_s))
         # the reward's speed threshold: the limit less the reward's margin
-        self._thd_limit = float(np.deg2rad(self.config.joint_speed_limit_deg_s)
-                                * (1.0 - self.config.reward.speed_margin))
+        self._thd_limit = float(
+            np.deg2rad(self.config.joint_speed_limit_deg_s)
+            * (1.0 - self.config.reward.speed_margin)
+        )
         self._models: dict[tuple, FlexBaseModel] = {}
         if not (isinstance(maneuver, str) and maneuver == "random"):
             self._check_episode(resolve_maneuver(maneuver))  # validate eagerly
@@ -197,12 +227,24 @@ class FlexBaseEnv(gym.Env):
         self._renderer = None
 
     # ------------------------------------------------------------------ helpers
-    def _bind_state(self, x: np.ndarray, x_prev: np.ndarray, diag: np.ndarray,
-                    diag_prev: np.ndarray, obs: np.ndarray) -> None:
+    def _bind_state(
+        self,
+        x: np.ndarray,
+        x_prev: np.ndarray,
+        diag: np.ndarray,
+        diag_prev: np.ndarray,
+        obs: np.ndarray,
+    ) -> None:
         """Keep the state, diagnostics and observation in the given arrays (written in place):
         :class:`~flexbase_env.vector.FlexBaseVectorEnv` passes rows of its batch arrays, so that
         ``reset`` fills the batch directly."""
-        self._x, self._x_prev, self._diag, self._diag_prev, self._obs = x, x_prev, diag, diag_prev, obs
+        self._x, self._x_prev, self._diag, self._diag_prev, self._obs = (
+            x,
+            x_prev,
+            diag,
+            diag_prev,
+            obs,
+        )
 
     def _model_for(self, m: ManeuverConfig) -> FlexBaseModel:
         key = (m.payload_mass, m.robot_initial_deg, m.payload_inertia)
@@ -210,8 +252,9 @@ class FlexBaseEnv(gym.Env):
         if mdl is None:
             if len(self._models) > 64:
                 self._models.clear()
-            mdl = FlexBaseModel(self.model_config, m.payload_mass, m.robot_initial_deg,
-                                m.payload_inertia)
+            mdl = FlexBaseModel(
+                self.model_config, m.payload_mass, m.robot_initial_deg, m.payload_inertia
+            )
             self._models[key] = mdl
         return mdl
 
@@ -222,13 +265,17 @@ class FlexBaseEnv(gym.Env):
         n_man = m.T_m / cfg.dt
         n_steps = int(round(cfg.duration_factor * n_man))
         if n_man < MIN_MANEUVER_STEPS:
-            raise ConfigError(f"maneuver {m.name!r}: T_m = {m.T_m} s spans {n_man:.3g} sampling "
-                              f"periods of dt = {cfg.dt} s; at least {MIN_MANEUVER_STEPS} needed "
-                              f"(longer T_m or smaller dt)")
+            raise ConfigError(
+                f"maneuver {m.name!r}: T_m = {m.T_m} s spans {n_man:.3g} sampling "
+                f"periods of dt = {cfg.dt} s; at least {MIN_MANEUVER_STEPS} needed "
+                f"(longer T_m or smaller dt)"
+            )
         if n_steps > MAX_EPISODE_STEPS:
-            raise ConfigError(f"maneuver {m.name!r}: duration_factor·T_m/dt = {cfg.duration_factor}"
-                              f"·{m.T_m}/{cfg.dt} = {n_steps} steps, more than MAX_EPISODE_STEPS ="
-                              f" {MAX_EPISODE_STEPS} (larger dt, shorter T_m or duration_factor)")
+            raise ConfigError(
+                f"maneuver {m.name!r}: duration_factor·T_m/dt = {cfg.duration_factor}"
+                f"·{m.T_m}/{cfg.dt} = {n_steps} steps, more than MAX_EPISODE_STEPS ="
+                f" {MAX_EPISODE_STEPS} (larger dt, shorter T_m or duration_factor)"
+            )
         mdl = self._model_for(m)
         self._check_pose(mdl)
         check_reach(m, mdl.ee_position_relative(mdl.theta_initial), mdl.lengths[2:])
@@ -242,7 +289,8 @@ class FlexBaseEnv(gym.Env):
             raise ConfigError(
                 f"robot_initial_deg: the initial pose {list(np.round(np.rad2deg(theta0), 6))} deg "
                 f"is singular: σ_min(J) = {smin:.3g} m <= sigma_min_tol = "
-                f"{self.config.sigma_min_tol} m")
+                f"{self.config.sigma_min_tol} m"
+            )
 
     def _baseline_run(self) -> tuple[float, np.ndarray]:
         """(time-mean E_f, E_f history) of the baseline law on the current maneuver, cached per
@@ -310,20 +358,29 @@ class FlexBaseEnv(gym.Env):
         reset_diagnostics(self.prm, self._x, self._diag)
         fill_observation(self.prm, self._x, self._diag, self._ef_ref, self._obs)
         self._ee_trace = [self.model.ee_position_inertial(self._x[:5])]
-        info = {"t": 0.0, "maneuver": self.maneuver.name, "baseline_mean_energy": self._ef_ref,
-                "base_energy": self._diag[D_EF], "q": self._x[:5].copy(), "qd": self._x[5:].copy()}
+        info = {
+            "t": 0.0,
+            "maneuver": self.maneuver.name,
+            "baseline_mean_energy": self._ef_ref,
+            "base_energy": self._diag[D_EF],
+            "q": self._x[:5].copy(),
+            "qd": self._x[5:].copy(),
+        }
         return self._obs.copy(), info
 
     def step(self, action):
         if self.prm is None:
             raise RuntimeError("call reset() before step()")
         if self._done:
-            raise RuntimeError("step() after the episode ended (terminated or truncated): "
-                               "call reset() first")
+            raise RuntimeError(
+                "step() after the episode ended (terminated or truncated): call reset() first"
+            )
         raw = None if action is None or isinstance(action, (str, bytes)) else np.asarray(action)
         if raw is None or raw.dtype.kind not in "iuf":
-            raise TypeError(f"action: expected a number or a numeric array of shape (1,) (the "
-                            f"weight γ), got {type(action).__name__} {action!r}")
+            raise TypeError(
+                f"action: expected a number or a numeric array of shape (1,) (the "
+                f"weight γ), got {type(action).__name__} {action!r}"
+            )
         a = raw.astype(np.float64).reshape(-1)
         if a.shape != (1,):
             raise ValueError(f"action: expected shape (1,) (the weight γ), got {np.shape(action)}")
@@ -331,24 +388,39 @@ class FlexBaseEnv(gym.Env):
         if not np.isfinite(gamma):
             raise ValueError(f"action: γ must be a finite number in [0, 1], got {gamma!r}")
         gamma = min(max(float(gamma), 0.0), 1.0)
-        status = advance(self.prm, self._x, self._x_prev, self._diag, self._diag_prev, self._k,
-                         gamma, self._hard_limit, self.config.sigma_min_tol, self._ef_ref, self._obs)
+        status = advance(
+            self.prm,
+            self._x,
+            self._x_prev,
+            self._diag,
+            self._diag_prev,
+            self._k,
+            gamma,
+            self._hard_limit,
+            self.config.sigma_min_tol,
+            self._ef_ref,
+            self._obs,
+        )
         self._k += 1
         d = self._diag
         terminated = status != OK
         truncated = (not terminated) and self._k >= self._n_steps
         self._done = terminated or truncated
         ef = d[D_EF] if self._ef_offset is None else d[D_EF] - self._ef_offset[self._k - 1]
-        r_e, r_s, r_t = self.reward_fn(ef / self._ef_ref, self._x[7:10], self._thd_limit,
-                                       self._n_steps - self._k if terminated else 0)
+        r_e, r_s, r_t = self.reward_fn(
+            ef / self._ef_ref,
+            self._x[7:10],
+            self._thd_limit,
+            self._n_steps - self._k if terminated else 0,
+        )
         info = {
             "t": self._k * self.config.dt,
             "gamma": gamma,
             "u": d[D_U],
-            "theta_dd_cmd": d[D_THDD:D_THDD + 3].copy(),
+            "theta_dd_cmd": d[D_THDD : D_THDD + 3].copy(),
             "q": self._x[:5].copy(),
             "qd": self._x[5:].copy(),
-            "tau": d[D_TAU:D_TAU + 3].copy(),
+            "tau": d[D_TAU : D_TAU + 3].copy(),
             "tau_sq": d[D_TAUSQ],
             "thetad_peak": d[D_THD_PEAK],
             "base_energy": d[D_EF],
@@ -373,4 +445,3 @@ class FlexBaseEnv(gym.Env):
 
     def close(self):
         self._renderer = None
-

@@ -33,13 +33,13 @@ from .kinematics import jacobian_terms, null_space, pinv_2x3
 from .params import (
     P_B_RTOL,
     P_DT,
-    P_WM,
-    P_WMETRIC,
     P_PINV_RTOL,
     P_SF,
     P_THDMAX,
     P_W2,
     P_W3_RMAX,
+    P_WM,
+    P_WMETRIC,
 )
 
 LAW_IDS: dict[str, int] = {name: i for i, name in enumerate(LAWS)}
@@ -184,7 +184,9 @@ def wrench_metric_id(name: str) -> int:
     try:
         return WRENCH_METRIC_IDS[name]
     except KeyError:
-        raise ValueError(f"wrench_metric must be one of {list(WRENCH_METRIC_IDS)}, got {name!r}") from None
+        raise ValueError(
+            f"wrench_metric must be one of {list(WRENCH_METRIC_IDS)}, got {name!r}"
+        ) from None
 
 
 def weighting_id(name: str) -> int:
@@ -193,4 +195,3 @@ def weighting_id(name: str) -> int:
         return WEIGHTING_IDS[name]
     except KeyError:
         raise ValueError(f"weighting must be one of {list(WEIGHTING_IDS)}, got {name!r}") from None
-

@@ -4,7 +4,8 @@ and a seeded random-maneuver generator for training and generalisation tests."""
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Iterable, Mapping
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -26,11 +27,17 @@ REACH_BAND = (0.35, 1.85)
 def named_maneuver(name: str) -> ManeuverConfig:
     """Trajectory ``"T"`` or ``"Y"`` from ``configs/maneuvers/<name>.yaml``."""
     if name not in NAMED:
-        raise ConfigError(f"maneuver: must be one of {list(NAMED)}, 'random' or a mapping, got {name!r}")
-    return from_dict(ManeuverConfig, read_yaml(f"maneuvers/{name}.yaml", "maneuver"), f"maneuver {name}")
+        raise ConfigError(
+            f"maneuver: must be one of {list(NAMED)}, 'random' or a mapping, got {name!r}"
+        )
+    return from_dict(
+        ManeuverConfig, read_yaml(f"maneuvers/{name}.yaml", "maneuver"), f"maneuver {name}"
+    )
 
 
-def load_random_config(source: Mapping | RandomManeuverConfig | None = None) -> RandomManeuverConfig:
+def load_random_config(
+    source: Mapping | RandomManeuverConfig | None = None,
+) -> RandomManeuverConfig:
     """Ranges of the random generator (default: the :class:`RandomManeuverConfig` defaults, listed in
     ``configs/maneuvers/random.yaml``)."""
     if isinstance(source, RandomManeuverConfig):
@@ -43,8 +50,9 @@ def path_radii(x0: np.ndarray, d_m: np.ndarray, n: int = 50) -> np.ndarray:
     """Distances from the robot base of n points along the straight relative path x0 → x0 + d_m
     (the path of eq. 126 is this segment, traversed monotonically)."""
     s = np.linspace(0.0, 1.0, n)[:, None]
-    return np.linalg.norm(np.asarray(x0, float)[None, :] + s * np.asarray(d_m, float)[None, :],
-                          axis=1)
+    return np.linalg.norm(
+        np.asarray(x0, float)[None, :] + s * np.asarray(d_m, float)[None, :], axis=1
+    )
 
 
 def path_reachable(x0: np.ndarray, d_m: np.ndarray, band=REACH_BAND, n: int = 50) -> bool:
@@ -70,11 +78,16 @@ def check_reach(m: ManeuverConfig, x0: np.ndarray, robot_lengths) -> None:
         raise ConfigError(
             f"maneuver {m.name!r}: d_m = {list(m.d_m)} takes the end-effector out of reach: the "
             f"path from {r[0]:.2f} m to {r[-1]:.2f} m from the robot base spans "
-            f"[{r.min():.2f}, {r.max():.2f}] m, the robot reaches only ({r_in:.2f}, {r_out:.2f}) m")
+            f"[{r.min():.2f}, {r.max():.2f}] m, the robot reaches only ({r_in:.2f}, {r_out:.2f}) m"
+        )
 
 
-def random_maneuver(rng: np.random.Generator, x0: np.ndarray,
-                    cfg: RandomManeuverConfig | None = None, name: str = "random") -> ManeuverConfig:
+def random_maneuver(
+    rng: np.random.Generator,
+    x0: np.ndarray,
+    cfg: RandomManeuverConfig | None = None,
+    name: str = "random",
+) -> ManeuverConfig:
     """Draw payload, d_m (distance and direction in {X0}) and T_m uniformly in the configured
     ranges, rejecting paths from the initial end-effector position x0 that leave the workspace
     band :data:`REACH_BAND`."""
@@ -86,10 +99,16 @@ def random_maneuver(rng: np.random.Generator, x0: np.ndarray,
         payload = rng.uniform(*cfg.payload_mass)
         T_m = rng.uniform(*cfg.T_m)
         if path_reachable(np.asarray(x0, float), d_m):
-            return ManeuverConfig(name=name, payload_mass=float(payload),
-                                  d_m=(float(d_m[0]), float(d_m[1])), T_m=float(T_m))
-    raise ConfigError("random_maneuver: no reachable maneuver found in the configured ranges "
-                      f"after {_MAX_DRAWS} draws (check distance and direction_deg)")
+            return ManeuverConfig(
+                name=name,
+                payload_mass=float(payload),
+                d_m=(float(d_m[0]), float(d_m[1])),
+                T_m=float(T_m),
+            )
+    raise ConfigError(
+        "random_maneuver: no reachable maneuver found in the configured ranges "
+        f"after {_MAX_DRAWS} draws (check distance and direction_deg)"
+    )
 
 
 def initial_ee_position(model_config=None) -> np.ndarray:
@@ -101,8 +120,13 @@ def initial_ee_position(model_config=None) -> np.ndarray:
     return np.asarray(mdl.ee_position_relative(mdl.theta_initial), dtype=float)
 
 
-def random_maneuvers(n: int, seed: int, cfg: RandomManeuverConfig | Mapping | None = None,
-                     model_config=None, progress=None) -> list[ManeuverConfig]:
+def random_maneuvers(
+    n: int,
+    seed: int,
+    cfg: RandomManeuverConfig | Mapping | None = None,
+    model_config=None,
+    progress=None,
+) -> list[ManeuverConfig]:
     """The first ``n`` draws of :func:`random_maneuver` from ``numpy.random.default_rng(seed)``:
     the maneuvers an env made with ``maneuver="random"`` plays at its first ``n`` resets after
     ``reset(seed=seed)`` (Gymnasium seeds ``np_random`` the same way). All are named ``"random"``;
@@ -119,23 +143,28 @@ def random_maneuvers(n: int, seed: int, cfg: RandomManeuverConfig | Mapping | No
     return out
 
 
-def random_set(n: int, seed: int = EVALUATION_SEED,
-               cfg: RandomManeuverConfig | Mapping | None = None,
-               progress=None) -> list[ManeuverConfig]:
+def random_set(
+    n: int,
+    seed: int = EVALUATION_SEED,
+    cfg: RandomManeuverConfig | Mapping | None = None,
+    progress=None,
+) -> list[ManeuverConfig]:
     """``random:N``: the ``n`` maneuvers of :func:`random_maneuvers` (stream
     ``default_rng(seed)``) named ``random_01`` … (the first k of ``random:N`` are those of
     ``random:k``)."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ConfigError(f"maneuvers: random:N needs an integer N >= 1, got {n!r}")
     width = max(2, len(str(n)))
-    return [dataclasses.replace(m, name=f"{RANDOM_PREFIX}{i + 1:0{width}d}")
-            for i, m in enumerate(random_maneuvers(int(n), seed, cfg, progress=progress))]
+    return [
+        dataclasses.replace(m, name=f"{RANDOM_PREFIX}{i + 1:0{width}d}")
+        for i, m in enumerate(random_maneuvers(int(n), seed, cfg, progress=progress))
+    ]
 
 
 def parse_random_spec(spec: str) -> int:
     """N of a ``"random:N"`` spec (ConfigError unless N is an integer >= 1)."""
     try:
-        n = int(spec[len("random:"):])
+        n = int(spec[len("random:") :])
     except ValueError:
         raise ConfigError(f"maneuvers: expected random:N with an integer N, got {spec!r}") from None
     if n < 1:
@@ -143,9 +172,12 @@ def parse_random_spec(spec: str) -> int:
     return n
 
 
-def resolve_maneuvers(specs: Iterable[Any], seed: int = EVALUATION_SEED,
-                      random_cfg: RandomManeuverConfig | Mapping | None = None,
-                      progress=None) -> list[ManeuverConfig]:
+def resolve_maneuvers(
+    specs: Iterable[Any],
+    seed: int = EVALUATION_SEED,
+    random_cfg: RandomManeuverConfig | Mapping | None = None,
+    progress=None,
+) -> list[ManeuverConfig]:
     """Concrete maneuvers from ``"T"``, ``"Y"``, ``"random:N"`` (:func:`random_set` with
     ``seed``), mappings or ManeuverConfigs; duplicate names are rejected. Shared by the
     evaluation grid and the training's validation set. ``progress(k)`` (optional) is called
@@ -157,17 +189,25 @@ def resolve_maneuvers(specs: Iterable[Any], seed: int = EVALUATION_SEED,
         elif isinstance(s, (ManeuverConfig, Mapping)) or (isinstance(s, str) and s in NAMED):
             out.append(resolve_maneuver(s))
         else:
-            raise ConfigError(f"maneuvers: each entry must be one of {list(NAMED)}, 'random:N' "
-                              f"(N an integer >= 1) or a maneuver mapping, got {s!r}")
+            raise ConfigError(
+                f"maneuvers: each entry must be one of {list(NAMED)}, 'random:N' "
+                f"(N an integer >= 1) or a maneuver mapping, got {s!r}"
+            )
     names = [m.name for m in out]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise ConfigError(f"maneuvers: duplicate maneuver name(s) {dup}; give each maneuver a unique 'name'")
+        raise ConfigError(
+            f"maneuvers: duplicate maneuver name(s) {dup}; give each maneuver a unique 'name'"
+        )
     return out
 
 
-def resolve_maneuver(spec: Any, rng: np.random.Generator | None = None, x0=None,
-                     random_cfg: RandomManeuverConfig | Mapping | None = None) -> ManeuverConfig:
+def resolve_maneuver(
+    spec: Any,
+    rng: np.random.Generator | None = None,
+    x0=None,
+    random_cfg: RandomManeuverConfig | Mapping | None = None,
+) -> ManeuverConfig:
     """A :class:`ManeuverConfig` from ``"T"``, ``"Y"``, ``"random"`` (needs rng and x0), a mapping
     or a ManeuverConfig."""
     if isinstance(spec, ManeuverConfig):
@@ -180,7 +220,9 @@ def resolve_maneuver(spec: Any, rng: np.random.Generator | None = None, x0=None,
         return random_maneuver(rng, x0, load_random_config(random_cfg))
     if isinstance(spec, str):
         return named_maneuver(spec)
-    raise ConfigError(f"maneuver: must be 'T', 'Y', 'random', a mapping or a ManeuverConfig, got {spec!r}")
+    raise ConfigError(
+        f"maneuver: must be 'T', 'Y', 'random', a mapping or a ManeuverConfig, got {spec!r}"
+    )
 
 
 def command(m: ManeuverConfig, t) -> np.ndarray:

@@ -46,9 +46,19 @@ class EpisodeRecord:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The histories as numpy arrays."""
-        out = {k: np.asarray(getattr(self, k), dtype=float) for k in
-               ("t", "base_energy", "tracking_error", "gamma", "B_norm", "sigma_min_J", "tau_sq",
-                "thetad_peak")}
+        out = {
+            k: np.asarray(getattr(self, k), dtype=float)
+            for k in (
+                "t",
+                "base_energy",
+                "tracking_error",
+                "gamma",
+                "B_norm",
+                "sigma_min_J",
+                "tau_sq",
+                "thetad_peak",
+            )
+        }
         out["tau"] = np.asarray(self.tau, dtype=float).reshape(-1, 3)
         out["thetad"] = np.asarray(self.thetad, dtype=float).reshape(-1, 3)
         return out
@@ -85,8 +95,16 @@ class EpisodeMetrics:
 
 
 #: figures that the thesis normalises by the baseline run, plus the base-energy figures
-NORMALISED = ("e", "CE", "CE_episode", "peak_speed", "Ef_peak", "Ef_final", "Ef_integral",
-              "Ef_mean")
+NORMALISED = (
+    "e",
+    "CE",
+    "CE_episode",
+    "peak_speed",
+    "Ef_peak",
+    "Ef_final",
+    "Ef_integral",
+    "Ef_mean",
+)
 
 
 def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:

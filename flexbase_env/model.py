@@ -16,8 +16,8 @@ D = M_pp Φ diag(2 ζ ω_i) Φᵀ M_pp with K Φ = M_pp Φ Ω², Φᵀ M_pp Φ =
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 import scipy.linalg
@@ -25,7 +25,7 @@ import scipy.linalg
 from . import dynamics as dyn
 from . import kinematics as kin
 from .config import ConfigError, ModelConfig, load_model_config
-from .params import N, N_PARAMS, P_D, P_G, P_GM, P_K, P_LEN, P_MU, P_PINV_RTOL, P_QNOM, P_SF, P_W2
+from .params import N_PARAMS, P_D, P_G, P_GM, P_K, P_LEN, P_MU, P_PINV_RTOL, P_QNOM, P_SF, P_W2, N
 
 _PINV_RTOL_DEFAULT = 1e-8
 
@@ -47,14 +47,22 @@ class FlexBaseModel:
         payload_inertia: payload rotational inertia about the end-effector (kg·m²; 0 = point mass).
     """
 
-    def __init__(self, config: ModelConfig | str | Path | Mapping | None = None,
-                 payload_mass: float = 0.0, robot_initial_deg=None,
-                 payload_inertia: float = 0.0) -> None:
+    def __init__(
+        self,
+        config: ModelConfig | str | Path | Mapping | None = None,
+        payload_mass: float = 0.0,
+        robot_initial_deg=None,
+        payload_inertia: float = 0.0,
+    ) -> None:
         self.config = load_model_config(config)
         if not np.isfinite(payload_mass) or payload_mass < 0:
-            raise ConfigError(f"payload_mass: must be a finite number in [0, inf), got {payload_mass!r}")
+            raise ConfigError(
+                f"payload_mass: must be a finite number in [0, inf), got {payload_mass!r}"
+            )
         if not np.isfinite(payload_inertia) or payload_inertia < 0:
-            raise ConfigError(f"payload_inertia: must be a finite number in [0, inf), got {payload_inertia!r}")
+            raise ConfigError(
+                f"payload_inertia: must be a finite number in [0, inf), got {payload_inertia!r}"
+            )
         self.payload_mass = float(payload_mass)
         self.payload_inertia = float(payload_inertia)
         init = self.config.robot_initial_deg if robot_initial_deg is None else robot_initial_deg
@@ -64,17 +72,17 @@ class FlexBaseModel:
         self.stiffness = np.array(self.config.stiffness, dtype=float)
         self.prm = np.zeros(N_PARAMS)
         self._fill_inertia()
-        self.prm[P_G:P_G + 2] = self.config.gravity
-        self.prm[P_LEN:P_LEN + N] = self.lengths
-        self.prm[P_K:P_K + 2] = self.stiffness
-        self.prm[P_QNOM:P_QNOM + 2] = self.base_nominal
+        self.prm[P_G : P_G + 2] = self.config.gravity
+        self.prm[P_LEN : P_LEN + N] = self.lengths
+        self.prm[P_K : P_K + 2] = self.stiffness
+        self.prm[P_QNOM : P_QNOM + 2] = self.base_nominal
         self.prm[P_PINV_RTOL] = _PINV_RTOL_DEFAULT
         q0 = self.reference_configuration
         self.omega, self.modes = self.base_modes(q0)
         self.D = self._modal_damping(q0)
-        self.prm[P_D:P_D + 4] = self.D.ravel()
+        self.prm[P_D : P_D + 4] = self.D.ravel()
         Mtt0 = self.mass_matrix(q0)[2:, 2:]
-        self.prm[P_W2:P_W2 + 9] = Mtt0.ravel()
+        self.prm[P_W2 : P_W2 + 9] = Mtt0.ravel()
         self.prm[P_SF] = np.trace(Mtt0) / 3.0
 
     # ------------------------------------------------------------------ construction helpers
@@ -101,8 +109,8 @@ class FlexBaseModel:
     def _fill_inertia(self) -> None:
         mu, gm = self._inertia_coefficients()
         self.mu = mu
-        self.prm[P_MU:P_MU + N * N] = mu.ravel()
-        self.prm[P_GM:P_GM + N] = gm
+        self.prm[P_MU : P_MU + N * N] = mu.ravel()
+        self.prm[P_GM : P_GM + N] = gm
 
     def base_modes(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Natural frequencies ω (rad/s) and mass-normalised mode shapes Φ of the base with the
@@ -115,7 +123,7 @@ class FlexBaseModel:
         """Mass matrix (2x2) of the flexible base alone (base links, no robot, no payload) at
         the nominal base angles: the structure whose modes App. B uses (eq. B1)."""
         prm = self.prm.copy()
-        prm[P_MU:P_MU + N * N] = self._inertia_coefficients(n_links=2, payload=False)[0].ravel()
+        prm[P_MU : P_MU + N * N] = self._inertia_coefficients(n_links=2, payload=False)[0].ravel()
         M = np.empty((N, N))
         dyn.mass_matrix_into(prm, self.reference_configuration, M)
         return M[:2, :2].copy()
@@ -197,8 +205,9 @@ class FlexBaseModel:
         """p̈ from eq. (51) with the robot joint accelerations θ̈ prescribed (§4.1)."""
         M, h, g = self._terms(q, qd)
         pdd = np.empty(2)
-        dyn.base_acceleration(self.prm, _arr(q, N, "q"), _arr(qd, N, "qd"),
-                              _arr(thetadd, 3, "thetadd"), M, h, g, pdd)
+        dyn.base_acceleration(
+            self.prm, _arr(q, N, "q"), _arr(qd, N, "qd"), _arr(thetadd, 3, "thetadd"), M, h, g, pdd
+        )
         return pdd
 
     def robot_torques(self, q, qd, thetadd) -> np.ndarray:

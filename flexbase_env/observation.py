@@ -38,15 +38,24 @@ OBS_DIM = 19
 
 #: Names of the entries, index by index (used in docs, logs and tests).
 OBS_NAMES: tuple[str, ...] = (
-    "speed_ratio_1", "speed_ratio_2", "speed_ratio_3",
-    "thetad_1", "thetad_2", "thetad_3",
-    "p_1", "p_2",
-    "pd_1", "pd_2",
+    "speed_ratio_1",
+    "speed_ratio_2",
+    "speed_ratio_3",
+    "thetad_1",
+    "thetad_2",
+    "thetad_3",
+    "p_1",
+    "p_2",
+    "pd_1",
+    "pd_2",
     "base_energy",
-    "xdd_cmd_x", "xdd_cmd_y",
+    "xdd_cmd_x",
+    "xdd_cmd_y",
     "B_norm",
     "sigma_min_J",
-    "theta_1", "theta_2", "theta_3",
+    "theta_1",
+    "theta_2",
+    "theta_3",
     "gamma_prev",
 )
 assert len(OBS_NAMES) == OBS_DIM

@@ -49,7 +49,9 @@ def desired_inertial_path(model, maneuver, t=None) -> np.ndarray:
     if t is None:
         t = np.linspace(0.0, maneuver.T_m, N_PATH)
     origin, phi = model.robot_base_frame(model.reference_configuration)
-    rel = model.ee_position_relative(model.theta_initial)[None, :] + relative_offset(maneuver, np.atleast_1d(t))
+    rel = model.ee_position_relative(model.theta_initial)[None, :] + relative_offset(
+        maneuver, np.atleast_1d(t)
+    )
     c, s = np.cos(phi), np.sin(phi)
     R = np.array([[c, -s], [s, c]])
     return origin[None, :] + rel @ R.T
@@ -98,25 +100,47 @@ def _build(env) -> _Renderer:
         ax.grid(True, lw=0.4, alpha=0.5)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        art[name + "_desired"], = ax.plot([], [], "--", color=DESIRED_COLOUR, lw=1.4,
-                                          zorder=5, label="desired EE path")
-        art[name + "_trace"], = ax.plot([], [], "-", color=TRACE_COLOUR, lw=1.1, zorder=6,
-                                        label="EE trace")
-        art[name + "_base"], = ax.plot([], [], "-", color=BASE_COLOUR, lw=4.0, solid_capstyle="round",
-                                       label="flexible base")
-        art[name + "_robot"], = ax.plot([], [], "-", color=ROBOT_COLOUR, lw=3.0,
-                                        solid_capstyle="round", label="robot")
-        art[name + "_joints"], = ax.plot([], [], "o", color="k", ms=4.0, mfc="w", mew=1.2)
-        art[name + "_target"], = ax.plot([], [], "+", color=DESIRED_COLOUR, ms=9.0, mew=1.5,
-                                         zorder=7)
-        art[name + "_payload"], = ax.plot([], [], "o", color=PAYLOAD_COLOUR, mec="k", mew=0.8,
-                                          alpha=0.8, zorder=4, label="payload (size ∝ mass)")
+        (art[name + "_desired"],) = ax.plot(
+            [], [], "--", color=DESIRED_COLOUR, lw=1.4, zorder=5, label="desired EE path"
+        )
+        (art[name + "_trace"],) = ax.plot(
+            [], [], "-", color=TRACE_COLOUR, lw=1.1, zorder=6, label="EE trace"
+        )
+        (art[name + "_base"],) = ax.plot(
+            [], [], "-", color=BASE_COLOUR, lw=4.0, solid_capstyle="round", label="flexible base"
+        )
+        (art[name + "_robot"],) = ax.plot(
+            [], [], "-", color=ROBOT_COLOUR, lw=3.0, solid_capstyle="round", label="robot"
+        )
+        (art[name + "_joints"],) = ax.plot([], [], "o", color="k", ms=4.0, mfc="w", mew=1.2)
+        (art[name + "_target"],) = ax.plot(
+            [], [], "+", color=DESIRED_COLOUR, ms=9.0, mew=1.5, zorder=7
+        )
+        (art[name + "_payload"],) = ax.plot(
+            [],
+            [],
+            "o",
+            color=PAYLOAD_COLOUR,
+            mec="k",
+            mew=0.8,
+            alpha=0.8,
+            zorder=4,
+            label="payload (size ∝ mass)",
+        )
     ax_c.set_title("FlexBase: chain (inertial frame)", fontsize=10)
     ax_z.set_title("robot workspace", fontsize=10)
     ax_z.legend(loc="lower left", fontsize=7, framealpha=0.8)
-    art["text"] = ax_c.text(0.02, 0.98, "", transform=ax_c.transAxes, va="top", ha="left",
-                            family="monospace", fontsize=8,
-                            bbox=dict(boxstyle="round", fc="w", ec="0.7", alpha=0.85))
+    art["text"] = ax_c.text(
+        0.02,
+        0.98,
+        "",
+        transform=ax_c.transAxes,
+        va="top",
+        ha="left",
+        family="monospace",
+        fontsize=8,
+        bbox=dict(boxstyle="round", fc="w", ec="0.7", alpha=0.85),
+    )
     return _Renderer(fig, canvas, art, (id(model.config),))
 
 
@@ -152,6 +176,7 @@ def render_rgb(env) -> np.ndarray:
         f"t   = {env.time:6.2f} s / {env.n_steps * cfg.dt:.2f} s\n"
         f"γ   = {float(env._diag[D_GAMMA]):.3g}   ({cfg.law}, {cfg.weighting})\n"
         f"E_f = {float(env._diag[D_EF]):.4g} J\n"
-        f"maneuver {env.maneuver.name}, payload {env.maneuver.payload_mass:.0f} kg")
+        f"maneuver {env.maneuver.name}, payload {env.maneuver.payload_mass:.0f} kg"
+    )
     r.canvas.draw()
     return np.asarray(r.canvas.buffer_rgba())[..., :3].copy()

@@ -10,8 +10,14 @@ import numpy as np
 from .metrics import EpisodeRecord
 
 
-def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
-            options: dict | None = None, deterministic: bool = True) -> EpisodeRecord:
+def rollout(
+    env: gym.Env,
+    supervisor: Any,
+    *,
+    seed: int | None = None,
+    options: dict | None = None,
+    deterministic: bool = True,
+) -> EpisodeRecord:
     """Run ``supervisor`` for one full episode on ``env`` and return the per-step record.
 
     ``supervisor`` follows the SB3 policy interface
@@ -30,8 +36,9 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
     state = None
     start = np.ones((1,), dtype=bool)
     while True:
-        action, state = supervisor.predict(obs, state=state, episode_start=start,
-                                           deterministic=deterministic)
+        action, state = supervisor.predict(
+            obs, state=state, episode_start=start, deterministic=deterministic
+        )
         start = np.zeros((1,), dtype=bool)
         obs, _r, terminated, truncated, info = env.step(np.asarray(action, np.float32).reshape(1))
         record.append(info)
@@ -39,8 +46,14 @@ def rollout(env: gym.Env, supervisor: Any, *, seed: int | None = None,
             return record
 
 
-def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
-                  deterministic: bool = True, **env_kwargs: Any) -> list[EpisodeRecord]:
+def rollout_batch(
+    supervisor: Any,
+    num_envs: int,
+    *,
+    seed: int | None = None,
+    deterministic: bool = True,
+    **env_kwargs: Any,
+) -> list[EpisodeRecord]:
     """One full episode in each of ``num_envs`` envs stepped together by the batched kernel
     (:class:`~flexbase_env.vector.FlexBaseVectorEnv`); the same records as :func:`rollout` of
     each env alone.
@@ -62,8 +75,9 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
 
     if isinstance(supervisor, (list, tuple)):
         if len(supervisor) != num_envs:
-            raise ValueError(f"supervisor: a list needs num_envs = {num_envs} entries, "
-                             f"got {len(supervisor)}")
+            raise ValueError(
+                f"supervisor: a list needs num_envs = {num_envs} entries, got {len(supervisor)}"
+            )
         groups: dict[int, tuple[Any, np.ndarray]] = {}
         for i, s in enumerate(supervisor):
             groups.setdefault(id(s), (s, []))[1].append(i)
@@ -89,9 +103,12 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
         state: dict[int, Any] = {}
         while running.any():
             for key, (s, rows) in groups.items():
-                a, state[key] = s.predict(obs[rows], state=state.get(key),
-                                          episode_start=np.full(len(rows), start),
-                                          deterministic=deterministic)
+                a, state[key] = s.predict(
+                    obs[rows],
+                    state=state.get(key),
+                    episode_start=np.full(len(rows), start),
+                    deterministic=deterministic,
+                )
                 actions[rows] = np.asarray(a, np.float32).reshape(len(rows), 1)
             start = False
             obs, _r, term, trunc, info = envs._step(actions, running)  # ended envs stay
@@ -118,5 +135,15 @@ def rollout_batch(supervisor: Any, num_envs: int, *, seed: int | None = None,
 
 
 #: the info entries an EpisodeRecord keeps (see EpisodeRecord.append)
-_RECORD_KEYS = ("t", "base_energy", "tracking_error", "tau", "tau_sq", "qd", "thetad_peak",
-                "gamma", "B_norm", "sigma_min_J")
+_RECORD_KEYS = (
+    "t",
+    "base_energy",
+    "tracking_error",
+    "tau",
+    "tau_sq",
+    "qd",
+    "thetad_peak",
+    "gamma",
+    "B_norm",
+    "sigma_min_J",
+)

@@ -15,7 +15,8 @@ new episode's), its last observation is ``infos[i]["terminal_observation"]`` and
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
@@ -29,11 +30,14 @@ class FlexBaseSB3VecEnv(VecEnv):
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
         if "autoreset_mode" in kwargs:
-            raise ValueError("autoreset_mode: FlexBaseSB3VecEnv always resets in the same step "
-                             "(SB3's convention)")
+            raise ValueError(
+                "autoreset_mode: FlexBaseSB3VecEnv always resets in the same step "
+                "(SB3's convention)"
+            )
         self.venv = FlexBaseVectorEnv(num_envs, autoreset_mode="SameStep", **kwargs)
-        super().__init__(num_envs, self.venv.single_observation_space,
-                         self.venv.single_action_space)
+        super().__init__(
+            num_envs, self.venv.single_observation_space, self.venv.single_action_space
+        )
         self.render_mode = self.venv.render_mode
         self._actions: np.ndarray | None = None
 
@@ -78,13 +82,18 @@ class FlexBaseSB3VecEnv(VecEnv):
         for env in self._targets(indices):
             setattr(env, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None,
-                   **method_kwargs) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
         if method_name in ("step", "reset"):
-            raise ValueError(f"env_method: {method_name!r} would bypass the batched state; "
-                             "call the VecEnv's own step/reset")
-        return [getattr(env, method_name)(*method_args, **method_kwargs)
-                for env in self._targets(indices)]
+            raise ValueError(
+                f"env_method: {method_name!r} would bypass the batched state; "
+                "call the VecEnv's own step/reset"
+            )
+        return [
+            getattr(env, method_name)(*method_args, **method_kwargs)
+            for env in self._targets(indices)
+        ]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._targets(indices)]

@@ -47,16 +47,30 @@ def run_schedules(prm, x0, gammas, hard_limit, sigma_tol, ef_integral, peak, sta
         steps[i] = n
 
 
-def evaluate_schedules(prm: np.ndarray, x0: np.ndarray, gammas: np.ndarray, hard_limit: float,
-                       sigma_tol: float) -> dict[str, np.ndarray]:
+def evaluate_schedules(
+    prm: np.ndarray, x0: np.ndarray, gammas: np.ndarray, hard_limit: float, sigma_tol: float
+) -> dict[str, np.ndarray]:
     """Run every row of ``gammas`` (n, n_steps; values in [0, 1]) and return the arrays
     ``Ef_integral`` (J·s), ``peak_speed`` (rad/s), ``status`` and ``steps``."""
     g = np.ascontiguousarray(np.clip(np.atleast_2d(np.asarray(gammas, np.float64)), 0.0, 1.0))
     if not np.isfinite(g).all():
         raise ValueError("gammas: every γ must be a finite number in [0, 1]")
     n = g.shape[0]
-    out = {"Ef_integral": np.zeros(n), "peak_speed": np.zeros(n),
-           "status": np.zeros(n, np.int64), "steps": np.zeros(n, np.int64)}
-    run_schedules(prm, np.asarray(x0, np.float64), g, float(hard_limit), float(sigma_tol),
-                  out["Ef_integral"], out["peak_speed"], out["status"], out["steps"])
+    out = {
+        "Ef_integral": np.zeros(n),
+        "peak_speed": np.zeros(n),
+        "status": np.zeros(n, np.int64),
+        "steps": np.zeros(n, np.int64),
+    }
+    run_schedules(
+        prm,
+        np.asarray(x0, np.float64),
+        g,
+        float(hard_limit),
+        float(sigma_tol),
+        out["Ef_integral"],
+        out["peak_speed"],
+        out["status"],
+        out["steps"],
+    )
     return out

@@ -17,19 +17,57 @@ import numpy as np
 from numba import njit, prange
 
 from . import observation as O
-from .dynamics import base_acceleration, base_energy, chain_terms, integrate, joint_positions, robot_torque, total_energy
+from .dynamics import (
+    base_acceleration,
+    base_energy,
+    chain_terms,
+    integrate,
+    joint_positions,
+    robot_torque,
+    total_energy,
+)
 from .kinematics import ee_relative, jacobian_terms, null_space, pinv_2x3
 from .laws import L_THDD, L_U, N_LAW_OUT, redundancy_law, wrench_metric_dual
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_ERR_REL, D_ETOT, D_GAMMA, D_PDD, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK,
-    D_THDD, D_U, D_XDD, N, N_DIAG, P_DM, P_DT, P_LAW, P_NCTRL, P_NSUB, P_PHI0NOM, P_PINV_RTOL, P_QNOM,
-    P_THDMAX, P_TM, P_WGT, P_X0NOM, P_XREL0,
+    D_BNORM,
+    D_EF,
+    D_ERR,
+    D_ERR_REL,
+    D_ETOT,
+    D_GAMMA,
+    D_PDD,
+    D_SIGMA,
+    D_TAU,
+    D_TAUSQ,
+    D_THD_PEAK,
+    D_THDD,
+    D_U,
+    D_XDD,
+    N_DIAG,
+    P_DM,
+    P_DT,
+    P_LAW,
+    P_NCTRL,
+    P_NSUB,
+    P_PHI0NOM,
+    P_PINV_RTOL,
+    P_QNOM,
+    P_THDMAX,
+    P_TM,
+    P_WGT,
+    P_X0NOM,
+    P_XREL0,
+    N,
 )
 
 # status codes returned by step / run_episode
 OK, SPEED_LIMIT, NON_FINITE, SINGULAR = 0, 1, 2, 3
-STATUS_NAMES = {OK: "", SPEED_LIMIT: "joint_speed_limit", NON_FINITE: "non_finite",
-                SINGULAR: "singular_jacobian"}
+STATUS_NAMES = {
+    OK: "",
+    SPEED_LIMIT: "joint_speed_limit",
+    NON_FINITE: "non_finite",
+    SINGULAR: "singular_jacobian",
+}
 
 _OBS_SPEED = O.SPEED_RATIO.start
 _OBS_THD = O.THETAD.start
@@ -175,7 +213,7 @@ def control_step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
     command(prm, t, xdd)
     lo = np.empty(N_LAW_OUT)
     redundancy_law(prm, q, qd, M, h, xdd, gamma, int(prm[P_LAW]), int(prm[P_WGT]), lo)
-    thdd = lo[L_THDD:L_THDD + 3].copy()
+    thdd = lo[L_THDD : L_THDD + 3].copy()
     pdd = np.empty(2)
     base_acceleration(prm, q, qd, thdd, M, h, g, pdd)
     tau = np.empty(3)
@@ -241,32 +279,74 @@ def advance(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef
 
 
 @njit(cache=True, nogil=True)
-def _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs,
-                 active, status):
+def _advance_row(
+    i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
+):
     status[i] = OK
     if active[i]:
-        status[i] = advance(prm[i], x[i], x_prev[i], diag[i], diag_prev[i], k[i], gamma[i],
-                            hard_limit[i], sigma_tol[i], ef_ref[i], obs[i])
+        status[i] = advance(
+            prm[i],
+            x[i],
+            x_prev[i],
+            diag[i],
+            diag_prev[i],
+            k[i],
+            gamma[i],
+            hard_limit[i],
+            sigma_tol[i],
+            ef_ref[i],
+            obs[i],
+        )
         k[i] += 1
 
 
 @njit(cache=True, nogil=True)
-def advance_batch(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs,
-                  active, status):
+def advance_batch(
+    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
+):
     """:func:`advance` for every env i with ``active[i]`` (rows of the arrays; k[i] += 1);
     status[i] = its status (OK for inactive envs)."""
     for i in range(x.shape[0]):
-        _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref,
-                     obs, active, status)
+        _advance_row(
+            i,
+            prm,
+            x,
+            x_prev,
+            diag,
+            diag_prev,
+            k,
+            gamma,
+            hard_limit,
+            sigma_tol,
+            ef_ref,
+            obs,
+            active,
+            status,
+        )
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def advance_batch_parallel(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol,
-                           ef_ref, obs, active, status):
+def advance_batch_parallel(
+    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
+):
     """:func:`advance_batch` with the envs spread over numba's threads (``prange``)."""
     for i in prange(x.shape[0]):
-        _advance_row(i, prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref,
-                     obs, active, status)
+        _advance_row(
+            i,
+            prm,
+            x,
+            x_prev,
+            diag,
+            diag_prev,
+            k,
+            gamma,
+            hard_limit,
+            sigma_tol,
+            ef_ref,
+            obs,
+            active,
+            status,
+        )
 
 
 @njit(cache=True, nogil=True)
@@ -283,7 +363,6 @@ def run_episode(prm, x, n_steps, gamma, hard_limit, sigma_tol, hist):
     return n_steps, OK
 
 
-
 def episode_params(model, maneuver, env_cfg) -> np.ndarray:
     """The kernel parameter vector of one episode: the model's physical parameters plus the
     maneuver (eq. 126), law, weighting, B⁺ metric, sampling and tolerances of ``env_cfg``."""
@@ -296,20 +375,20 @@ def episode_params(model, maneuver, env_cfg) -> np.ndarray:
     prm[P_NCTRL] = env_cfg.control_periods_per_step
     prm[P_WMETRIC] = wrench_metric_id(env_cfg.wrench_metric)
     if env_cfg.wrench_metric == "modal":
-        prm[P_WM:P_WM + 4] = np.linalg.inv(model.modal_mass_matrix(env_cfg.modal_mass)).ravel()
+        prm[P_WM : P_WM + 4] = np.linalg.inv(model.modal_mass_matrix(env_cfg.modal_mass)).ravel()
     else:
-        prm[P_WM:P_WM + 4] = np.eye(2).ravel()
+        prm[P_WM : P_WM + 4] = np.eye(2).ravel()
     prm[P_NSUB] = env_cfg.substeps
     prm[P_LAW] = law_id(env_cfg.law)
     prm[P_WGT] = weighting_id(env_cfg.weighting)
     prm[P_PINV_RTOL] = env_cfg.pinv_rtol
     prm[P_B_RTOL] = env_cfg.b_rtol
     prm[P_W3_RMAX] = env_cfg.w3_ratio_max
-    prm[P_DM:P_DM + 2] = maneuver.d_m
+    prm[P_DM : P_DM + 2] = maneuver.d_m
     prm[P_TM] = maneuver.T_m
     q0 = model.reference_configuration
-    prm[P_XREL0:P_XREL0 + 2] = model.ee_position_relative(q0[2:])
+    prm[P_XREL0 : P_XREL0 + 2] = model.ee_position_relative(q0[2:])
     origin, phi = model.robot_base_frame(q0)
-    prm[P_X0NOM:P_X0NOM + 2] = origin
+    prm[P_X0NOM : P_X0NOM + 2] = origin
     prm[P_PHI0NOM] = phi
     return prm

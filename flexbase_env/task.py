@@ -22,7 +22,9 @@ class Reward:
         self.w_s = cfg.speed_weight
         self.w_t = cfg.termination_weight
 
-    def __call__(self, ef_norm: float, thetad, limit: float, n_remaining: int) -> tuple[float, float, float]:
+    def __call__(
+        self, ef_norm: float, thetad, limit: float, n_remaining: int
+    ) -> tuple[float, float, float]:
         excess = 0.0
         for w in thetad:
             r = abs(w) / limit - 1.0
@@ -34,9 +36,15 @@ class Reward:
         return float(r_e), float(r_s), r_t
 
 
-def reward_terms(ef_norm: np.ndarray, thetad: np.ndarray, limit: np.ndarray,
-                 n_remaining: np.ndarray, w_e: np.ndarray, w_s: np.ndarray,
-                 w_t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def reward_terms(
+    ef_norm: np.ndarray,
+    thetad: np.ndarray,
+    limit: np.ndarray,
+    n_remaining: np.ndarray,
+    w_e: np.ndarray,
+    w_s: np.ndarray,
+    w_t: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:class:`Reward` for a batch (one row per env; weights and limit per env): the same
     operations in the same order, so each row equals the single env's terms exactly."""
     with np.errstate(invalid="ignore", over="ignore"):

@@ -23,7 +23,17 @@ from gymnasium.vector.utils import batch_space
 from . import observation as O
 from .env import FlexBaseEnv
 from .params import (
-    D_BNORM, D_EF, D_ERR, D_SIGMA, D_TAU, D_TAUSQ, D_THD_PEAK, D_THDD, D_U, N_DIAG, N_PARAMS,
+    D_BNORM,
+    D_EF,
+    D_ERR,
+    D_SIGMA,
+    D_TAU,
+    D_TAUSQ,
+    D_THD_PEAK,
+    D_THDD,
+    D_U,
+    N_DIAG,
+    N_PARAMS,
 )
 from .simulator import STATUS_NAMES, advance_batch, advance_batch_parallel
 from .task import reward_terms
@@ -53,32 +63,59 @@ class FlexBaseVectorEnv(VectorEnv):
       cores (see ``benchmarks/bench_vector.py``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25,
-                "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 25,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
 
-    def __init__(self, num_envs: int = 1, maneuver: Any = "T", law: Any = None,
-                 weighting: Any = None, model: Any = None, config: Any = None,
-                 random_maneuver: Any = None, render_mode: str | None = None,
-                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 parallel: bool = False, **overrides: Any) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+    def __init__(
+        self,
+        num_envs: int = 1,
+        maneuver: Any = "T",
+        law: Any = None,
+        weighting: Any = None,
+        model: Any = None,
+        config: Any = None,
+        random_maneuver: Any = None,
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        parallel: bool = False,
+        **overrides: Any,
+    ) -> None:
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
             raise ValueError(f"num_envs: must be an integer >= 1, got {num_envs!r}")
         n = self.num_envs = int(num_envs)
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:
-            raise ValueError(f"autoreset_mode: must be one of {[m.value for m in AutoresetMode]}, "
-                             f"got {autoreset_mode!r}") from None
+            raise ValueError(
+                f"autoreset_mode: must be one of {[m.value for m in AutoresetMode]}, "
+                f"got {autoreset_mode!r}"
+            ) from None
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
         self._kernel = advance_batch_parallel if parallel else advance_batch
-        args = dict(maneuver=maneuver, law=law, weighting=weighting, model=model, config=config,
-                    random_maneuver=random_maneuver, **overrides)
+        args = dict(
+            maneuver=maneuver,
+            law=law,
+            weighting=weighting,
+            model=model,
+            config=config,
+            random_maneuver=random_maneuver,
+            **overrides,
+        )
         per_env = {k: v for k, v in args.items() if isinstance(v, list)}
         for k, v in per_env.items():
             if len(v) != n:
-                raise ValueError(f"{k}: a list gives one value per env and needs num_envs = {n} "
-                                 f"entries, got {len(v)}")
+                raise ValueError(
+                    f"{k}: a list gives one value per env and needs num_envs = {n} "
+                    f"entries, got {len(v)}"
+                )
         shared = {k: v for k, v in args.items() if k not in per_env and v is not None}
         self.envs: list[FlexBaseEnv] = []
         models: dict = {}
@@ -94,15 +131,20 @@ class FlexBaseVectorEnv(VectorEnv):
         self._diag_prev = np.zeros((n, N_DIAG))
         self._obs = np.zeros((n, O.OBS_DIM), np.float32)
         for i, env in enumerate(self.envs):
-            env._bind_state(self._x[i], self._x_prev[i], self._diag[i], self._diag_prev[i],
-                            self._obs[i])
+            env._bind_state(
+                self._x[i], self._x_prev[i], self._diag[i], self._diag_prev[i], self._obs[i]
+            )
         cfgs = [env.config for env in self.envs]
         self._hard = np.array([env._hard_limit for env in self.envs])
         self._tol = np.array([c.sigma_min_tol for c in cfgs])
         self._dt = np.array([c.dt for c in cfgs])
         self._thd_limit = np.array([env._thd_limit for env in self.envs])
-        self._w = np.array([[c.reward.energy_weight, c.reward.speed_weight,
-                             c.reward.termination_weight] for c in cfgs]).T.copy()
+        self._w = np.array(
+            [
+                [c.reward.energy_weight, c.reward.speed_weight, c.reward.termination_weight]
+                for c in cfgs
+            ]
+        ).T.copy()
         self._subtract = np.array([c.reward.baseline_subtract for c in cfgs])
         self._prm = np.zeros((n, N_PARAMS))
         self._k = np.zeros(n, np.int64)
@@ -129,9 +171,9 @@ class FlexBaseVectorEnv(VectorEnv):
         if self._subtract[i]:
             if env.n_steps > self._ef_base.shape[1]:
                 grown = np.zeros((self.num_envs, env.n_steps))
-                grown[:, :self._ef_base.shape[1]] = self._ef_base
+                grown[:, : self._ef_base.shape[1]] = self._ef_base
                 self._ef_base = grown
-            self._ef_base[i, :env.n_steps] = env._ef_offset
+            self._ef_base[i, : env.n_steps] = env._ef_offset
         self._done[i] = False
         self._add_info(infos, info, i)
 
@@ -166,12 +208,16 @@ class FlexBaseVectorEnv(VectorEnv):
         else:
             mask = np.asarray(mask)
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
-                raise ValueError(f"options['reset_mask']: expected a bool array of shape ({n},) "
-                                 f"with at least one True, got {mask!r}")
+                raise ValueError(
+                    f"options['reset_mask']: expected a bool array of shape ({n},) "
+                    f"with at least one True, got {mask!r}"
+                )
         per_env = {k: v for k, v in options.items() if isinstance(v, list)}
         for k, v in per_env.items():
             if len(v) != n:
-                raise ValueError(f"options[{k!r}]: a list needs num_envs = {n} entries, got {len(v)}")
+                raise ValueError(
+                    f"options[{k!r}]: a list needs num_envs = {n} entries, got {len(v)}"
+                )
         infos: dict = {}
         for i in np.flatnonzero(mask):
             opt = {**options, **{k: v[i] for k, v in per_env.items()}} or None
@@ -191,14 +237,17 @@ class FlexBaseVectorEnv(VectorEnv):
         n = self.num_envs
         a = np.asarray(actions, dtype=np.float64)
         if a.size != n:
-            raise ValueError(f"actions: expected shape ({n}, 1) (one weight γ per env), "
-                             f"got {np.shape(actions)}")
+            raise ValueError(
+                f"actions: expected shape ({n}, 1) (one weight γ per env), got {np.shape(actions)}"
+            )
         mode = self.autoreset_mode
         chosen = np.ones(n, bool) if mask is None else np.asarray(mask, bool).reshape(n)
         if mode == AutoresetMode.DISABLED and (self._done & chosen).any():
-            raise RuntimeError("autoreset_mode='Disabled': reset the envs that ended (indices "
-                               f"{np.flatnonzero(self._done & chosen).tolist()}) with "
-                               "options['reset_mask']")
+            raise RuntimeError(
+                "autoreset_mode='Disabled': reset the envs that ended (indices "
+                f"{np.flatnonzero(self._done & chosen).tolist()}) with "
+                "options['reset_mask']"
+            )
         resetting = self._done & chosen & (mode == AutoresetMode.NEXT_STEP)
         # NextStep: the envs that ended last step reset, ignoring the action
         active = chosen & ~resetting
@@ -209,8 +258,21 @@ class FlexBaseVectorEnv(VectorEnv):
             raise ValueError(f"actions[{i}]: γ must be a finite number in [0, 1], got {gamma[i]!r}")
         gamma = np.where(active, np.minimum(np.maximum(gamma, 0.0), 1.0), 0.0)
         st = self._status
-        self._kernel(self._prm, self._x, self._x_prev, self._diag, self._diag_prev, self._k, gamma,
-                     self._hard, self._tol, self._ef_ref, self._obs, active, st)
+        self._kernel(
+            self._prm,
+            self._x,
+            self._x_prev,
+            self._diag,
+            self._diag_prev,
+            self._k,
+            gamma,
+            self._hard,
+            self._tol,
+            self._ef_ref,
+            self._obs,
+            active,
+            st,
+        )
         terminated = (st != 0) & active
         truncated = active & ~terminated & (self._k >= self._n_steps)
         d = self._diag
@@ -219,17 +281,18 @@ class FlexBaseVectorEnv(VectorEnv):
             col = np.clip(self._k - 1, 0, self._ef_base.shape[1] - 1)
             ef = ef - np.where(self._subtract, self._ef_base[np.arange(n), col], 0.0)
         remaining = np.where(terminated, self._n_steps - self._k, 0)
-        r_e, r_s, r_t = reward_terms(ef / self._ef_ref, self._x[:, 7:10], self._thd_limit,
-                                     remaining, *self._w)
+        r_e, r_s, r_t = reward_terms(
+            ef / self._ef_ref, self._x[:, 7:10], self._thd_limit, remaining, *self._w
+        )
         rewards = np.where(active, r_e + r_s + r_t, 0.0)
         step_info = {
             "t": self._k * self._dt,
             "gamma": gamma,
             "u": d[:, D_U].copy(),
-            "theta_dd_cmd": d[:, D_THDD:D_THDD + 3].copy(),
+            "theta_dd_cmd": d[:, D_THDD : D_THDD + 3].copy(),
             "q": self._x[:, :5].copy(),
             "qd": self._x[:, 5:].copy(),
-            "tau": d[:, D_TAU:D_TAU + 3].copy(),
+            "tau": d[:, D_TAU : D_TAU + 3].copy(),
             "tau_sq": d[:, D_TAUSQ].copy(),
             "thetad_peak": d[:, D_THD_PEAK].copy(),
             "base_energy": d[:, D_EF].copy(),

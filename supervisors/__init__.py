@@ -27,11 +27,24 @@ from .registry import (
 )
 
 __all__ = [
-    "Supervisor", "FixedGamma", "FuzzySupervisor", "PPOSupervisor",
-    "membership", "log_membership", "CASES", "SPEED_LIMITS_DEG_S", "MU_MAX",
-    "action_to_gamma", "gamma_to_action", "GAMMA_MIN",
-    "make_supervisor", "load_supervisor_config", "available_supervisors",
-    "parse_supervisor_config", "supervisor_name", "PolicyDir",
+    "Supervisor",
+    "FixedGamma",
+    "FuzzySupervisor",
+    "PPOSupervisor",
+    "membership",
+    "log_membership",
+    "CASES",
+    "SPEED_LIMITS_DEG_S",
+    "MU_MAX",
+    "action_to_gamma",
+    "gamma_to_action",
+    "GAMMA_MIN",
+    "make_supervisor",
+    "load_supervisor_config",
+    "available_supervisors",
+    "parse_supervisor_config",
+    "supervisor_name",
+    "PolicyDir",
 ]
 
 

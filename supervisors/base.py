@@ -24,7 +24,9 @@ def as_batch(observation: np.ndarray) -> tuple[np.ndarray, bool]:
     obs = np.asarray(observation, dtype=np.float64)
     single = obs.ndim == 1
     if not ((single and obs.shape == (OBS_DIM,)) or (obs.ndim == 2 and obs.shape[1] == OBS_DIM)):
-        raise ValueError(f"observation must have shape ({OBS_DIM},) or (n_envs, {OBS_DIM}); got {obs.shape}")
+        raise ValueError(
+            f"observation must have shape ({OBS_DIM},) or (n_envs, {OBS_DIM}); got {obs.shape}"
+        )
     return (obs.reshape(1, OBS_DIM) if single else obs), single
 
 
@@ -70,10 +72,10 @@ class Supervisor(ABC):
         """Shorthand for ``predict(observation)[0]``."""
         return self.predict(observation)[0]
 
-    def reset(self) -> None:
+    def reset(self) -> None:  # noqa: B027 (an optional hook: a no-op unless a supervisor has state)
         """Forget all per-env state (no-op for stateless supervisors)."""
 
-    def _reset_envs(self, indices: np.ndarray) -> None:
+    def _reset_envs(self, indices: np.ndarray) -> None:  # noqa: B027 (optional hook, as reset)
         """Reset the state of the envs ``indices`` (no-op for stateless supervisors)."""
 
     @abstractmethod

@@ -130,8 +130,11 @@ class FuzzySupervisor(Supervisor):
 
     @classmethod
     def from_case(
-        cls, case: str, speed_limit_deg_s: float = DEFAULT_SPEED_LIMIT_DEG_S, idle_gamma: float = 1.0
-    ) -> "FuzzySupervisor":
+        cls,
+        case: str,
+        speed_limit_deg_s: float = DEFAULT_SPEED_LIMIT_DEG_S,
+        idle_gamma: float = 1.0,
+    ) -> FuzzySupervisor:
         """Supervisor with (b, d) of Table V, ``case`` in ``{"case1", ..., "case4"}``."""
         if case not in CASES:
             raise ValueError(f"case must be one of {sorted(CASES)}; got {case!r}")
@@ -166,5 +169,11 @@ class FuzzySupervisor(Supervisor):
 
     def describe(self) -> dict[str, Any]:
         """Parameters as a plain dict (for logs / results tables)."""
-        return {"type": "fuzzy", "case": self.case, "b": self.b, "d": self.d,
-                "speed_limit_deg_s": self.speed_limit_deg_s, "idle_gamma": self.idle_gamma}
+        return {
+            "type": "fuzzy",
+            "case": self.case,
+            "b": self.b,
+            "d": self.d,
+            "speed_limit_deg_s": self.speed_limit_deg_s,
+            "idle_gamma": self.idle_gamma,
+        }

@@ -36,13 +36,15 @@ def _check_center(gamma_center: float | None, gmin: float) -> float | None:
         return None
     c = float(gamma_center)
     if not (math.isfinite(c) and gmin < c < 1.0):
-        raise ValueError(f"gamma_center must be finite and in (gamma_min, 1) = ({gmin}, 1); "
-                         f"got {gamma_center!r}")
+        raise ValueError(
+            f"gamma_center must be finite and in (gamma_min, 1) = ({gmin}, 1); got {gamma_center!r}"
+        )
     return c
 
 
-def action_to_gamma(a: np.ndarray | float, gamma_min: float = GAMMA_MIN,
-                    gamma_center: float | None = None) -> np.ndarray:
+def action_to_gamma(
+    a: np.ndarray | float, gamma_min: float = GAMMA_MIN, gamma_center: float | None = None
+) -> np.ndarray:
     """γ = γ_min ** ((1 − a)/2) (or the centred map, module docstring) with a clipped to
     [−1, 1] first (NaN a → γ = 1)."""
     gmin = _check_gamma_min(gamma_min)
@@ -55,8 +57,9 @@ def action_to_gamma(a: np.ndarray | float, gamma_min: float = GAMMA_MIN,
     return np.exp(np.where(a <= 0.0, lc - a * (lm - lc), (1.0 - a) * lc))
 
 
-def gamma_to_action(g: np.ndarray | float, gamma_min: float = GAMMA_MIN,
-                    gamma_center: float | None = None) -> np.ndarray:
+def gamma_to_action(
+    g: np.ndarray | float, gamma_min: float = GAMMA_MIN, gamma_center: float | None = None
+) -> np.ndarray:
     """Inverse of :func:`action_to_gamma`: a = 1 − 2 ln γ / ln γ_min (or the centred map's
     inverse), γ clipped to [γ_min, 1]."""
     gmin = _check_gamma_min(gamma_min)

@@ -44,9 +44,14 @@ from .base import Supervisor
 #: bump when the problem or the result layout changes (invalidates the cache)
 ORACLE_VERSION = 1
 #: log10 γ grid of the fixed-γ scan (plus the thesis set of §6)
-FIXED_GRID = np.unique(np.concatenate([
-    np.linspace(-5.0, 0.0, 41),
-    np.log10([1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0])]))
+FIXED_GRID = np.unique(
+    np.concatenate(
+        [
+            np.linspace(-5.0, 0.0, 41),
+            np.log10([1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0]),
+        ]
+    )
+)
 GAMMA_MIN = 1e-5
 
 
@@ -61,9 +66,9 @@ class OracleSettings:
     """Schedule resolution and search budget (see the module docstring)."""
 
     segments: int = 12
-    budget: int = 1200          # CMA-ES episode evaluations (the fixed grid comes on top)
+    budget: int = 1200  # CMA-ES episode evaluations (the fixed grid comes on top)
     popsize: int = 16
-    sigma0: float = 0.5         # initial step size in log10 γ
+    sigma0: float = 0.5  # initial step size in log10 γ
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -78,8 +83,13 @@ class OracleSettings:
 class OracleProblem:
     """One maneuver's schedule problem: the kernel inputs of the episode the env would play."""
 
-    def __init__(self, maneuver: Any, config: Any = None, model: Any = None,
-                 settings: OracleSettings | None = None) -> None:
+    def __init__(
+        self,
+        maneuver: Any,
+        config: Any = None,
+        model: Any = None,
+        settings: OracleSettings | None = None,
+    ) -> None:
         from flexbase_env.env import FlexBaseEnv
 
         env = FlexBaseEnv(maneuver=maneuver, config=config, model=model)
@@ -95,8 +105,10 @@ class OracleProblem:
         self.sigma_tol = env.config.sigma_min_tol
         self.baseline_integral = float(env._ef_ref * self.n_steps * self.dt)
         self.penalty = 100.0 * max(self.baseline_integral, 1e-12)
-        seg = np.minimum((np.arange(self.n_steps) * self.settings.segments) // self.n_steps,
-                         self.settings.segments - 1)
+        seg = np.minimum(
+            (np.arange(self.n_steps) * self.settings.segments) // self.n_steps,
+            self.settings.segments - 1,
+        )
         self._segment_of_step = seg
 
     def key(self) -> str:
@@ -104,9 +116,17 @@ class OracleProblem:
         configs, the oracle settings and :data:`ORACLE_VERSION`."""
         man = to_dict(self.maneuver)
         man.pop("name", None)
-        blob = json.dumps({"v": ORACLE_VERSION, "maneuver": man, "env": to_dict(self.config),
-                           "model": to_dict(self.model_config),
-                           "settings": to_dict(self.settings)}, sort_keys=True, default=str)
+        blob = json.dumps(
+            {
+                "v": ORACLE_VERSION,
+                "maneuver": man,
+                "env": to_dict(self.config),
+                "model": to_dict(self.model_config),
+                "settings": to_dict(self.settings),
+            },
+            sort_keys=True,
+            default=str,
+        )
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
     def gammas(self, z: np.ndarray) -> np.ndarray:
@@ -140,8 +160,11 @@ def optimise(problem: OracleProblem) -> dict[str, Any]:
     n_evals = len(grid)
     if rf["feasible"].any():
         i = int(np.argmin(np.where(rf["feasible"], rf["cost"], np.inf)))
-        fixed = {"gamma": float(10 ** FIXED_GRID[i]), "Ef_integral": float(rf["Ef_integral"][i]),
-                 "peak_speed_deg_s": float(np.rad2deg(rf["peak_speed"][i]))}
+        fixed = {
+            "gamma": float(10 ** FIXED_GRID[i]),
+            "Ef_integral": float(rf["Ef_integral"][i]),
+            "peak_speed_deg_s": float(np.rad2deg(rf["peak_speed"][i])),
+        }
     else:
         i = int(np.argmin(rf["cost"]))
         fixed = None
@@ -149,9 +172,19 @@ def optimise(problem: OracleProblem) -> dict[str, Any]:
     best_feasible = bool(rf["feasible"][i])
     if s.budget > 0:
         lo = np.log10(GAMMA_MIN)
-        es = cma.CMAEvolutionStrategy(np.clip(grid[i], lo + 1e-9, -1e-9), s.sigma0, {
-            "bounds": [lo, 0.0], "popsize": s.popsize, "seed": s.seed + 1, "verbose": -9,
-            "maxfevals": s.budget, "tolfun": 1e-9, "tolx": 1e-6})
+        es = cma.CMAEvolutionStrategy(
+            np.clip(grid[i], lo + 1e-9, -1e-9),
+            s.sigma0,
+            {
+                "bounds": [lo, 0.0],
+                "popsize": s.popsize,
+                "seed": s.seed + 1,
+                "verbose": -9,
+                "maxfevals": s.budget,
+                "tolfun": 1e-9,
+                "tolx": 1e-6,
+            },
+        )
         while not es.stop():
             zs = np.asarray(es.ask())
             r = problem.evaluate(zs)
@@ -159,7 +192,11 @@ def optimise(problem: OracleProblem) -> dict[str, Any]:
             es.tell(list(zs), r["cost"].tolist())
             j = int(np.argmin(r["cost"]))
             if r["cost"][j] < best_cost:
-                best_z, best_cost, best_feasible = zs[j].copy(), float(r["cost"][j]), bool(r["feasible"][j])
+                best_z, best_cost, best_feasible = (
+                    zs[j].copy(),
+                    float(r["cost"][j]),
+                    bool(r["feasible"][j]),
+                )
     final = problem.evaluate(best_z[None])
     return {
         "version": ORACLE_VERSION,
@@ -183,8 +220,9 @@ def _write_json_atomic(path: Path, obj: Any) -> None:
     write_json_atomic(path, obj)
 
 
-def solve(problem: OracleProblem, cache_dir: str | Path | None = None,
-          use_cache: bool = True) -> dict[str, Any]:
+def solve(
+    problem: OracleProblem, cache_dir: str | Path | None = None, use_cache: bool = True
+) -> dict[str, Any]:
     """The oracle result of ``problem``: read from ``cache_dir/<key>.json`` if present (and of
     this version and key), else optimised and written there atomically."""
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
@@ -215,8 +253,9 @@ class OracleSupervisor(Supervisor):
 
     causal = False
 
-    def __init__(self, settings: OracleSettings | None = None,
-                 cache_dir: str | Path | None = None) -> None:
+    def __init__(
+        self, settings: OracleSettings | None = None, cache_dir: str | Path | None = None
+    ) -> None:
         self.settings = settings or OracleSettings()
         self.cache_dir = cache_dir
         self._gammas: np.ndarray | None = None
@@ -240,12 +279,16 @@ class OracleSupervisor(Supervisor):
 
     def _gamma(self, obs: np.ndarray) -> np.ndarray:
         if self._gammas is None:
-            raise RuntimeError("OracleSupervisor needs the maneuver: run it through "
-                               "flexbase_env.rollout.rollout (the harness does) or call "
-                               "begin_episode(env) after env.reset()")
+            raise RuntimeError(
+                "OracleSupervisor needs the maneuver: run it through "
+                "flexbase_env.rollout.rollout (the harness does) or call "
+                "begin_episode(env) after env.reset()"
+            )
         if obs.shape[0] != 1:
-            raise ValueError(f"OracleSupervisor plays one episode at a time; got a batch of "
-                             f"{obs.shape[0]} observations")
+            raise ValueError(
+                f"OracleSupervisor plays one episode at a time; got a batch of "
+                f"{obs.shape[0]} observations"
+            )
         g = self._gammas[min(self._k, len(self._gammas) - 1)]
         self._k += 1
         return np.array([g])

@@ -81,8 +81,11 @@ class PolicyDir:
         model = next((p for p in order if p.is_file()), None)
         if model is None:
             raise FileNotFoundError(f"no {' or '.join(p.name for p in order)} in {self.path}")
-        stats = ([self.best_vecnormalize, self.vecnormalize] if model == self.best_model
-                 else [self.vecnormalize])
+        stats = (
+            [self.best_vecnormalize, self.vecnormalize]
+            if model == self.best_model
+            else [self.vecnormalize]
+        )
         vn = next((p for p in stats if p.is_file()), None)
         return PolicyFiles(model, vn, self.config if self.config.is_file() else None)
 
@@ -127,8 +130,9 @@ def gamma_min_from_config(path: Path) -> float | None:
     if "gamma_min" in cfg:
         v = cfg["gamma_min"]
     else:
-        v = next((s["gamma_min"] for s in cfg.values() if isinstance(s, dict) and "gamma_min" in s),
-                 None)
+        v = next(
+            (s["gamma_min"] for s in cfg.values() if isinstance(s, dict) and "gamma_min" in s), None
+        )
     if v is None:
         return None
     try:

@@ -78,13 +78,17 @@ class PPOSupervisor(Supervisor):
         try:
             self.model = algo_class(algo).load(str(model_path), device="cpu")
         except Exception as exc:  # a truncated or foreign file: name it
-            raise ValueError(f"{algo.upper()} model file {model_path} could not be loaded "
-                             f"({type(exc).__name__}: {exc})") from exc
+            raise ValueError(
+                f"{algo.upper()} model file {model_path} could not be loaded "
+                f"({type(exc).__name__}: {exc})"
+            ) from exc
         shape = self.model.observation_space.shape
         if shape != (OBS_DIM,):
             raise ValueError(f"model observation space must have shape ({OBS_DIM},); got {shape}")
         if self.model.action_space.shape != (1,):
-            raise ValueError(f"model action space must have shape (1,); got {self.model.action_space.shape}")
+            raise ValueError(
+                f"model action space must have shape (1,); got {self.model.action_space.shape}"
+            )
         self.model_path = model_path
         self.vecnormalize_path = Path(vecnormalize_path) if vecnormalize_path is not None else None
         self._norm = self._load_norm(self.vecnormalize_path) if self.vecnormalize_path else None
@@ -97,8 +101,9 @@ class PPOSupervisor(Supervisor):
         self._warned: set[tuple] = set()
 
     @staticmethod
-    def _make_mapping(mapping: GammaMapping, gamma_min: float,
-                      gamma_center: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
+    def _make_mapping(
+        mapping: GammaMapping, gamma_min: float, gamma_center: float | None = None
+    ) -> Callable[[np.ndarray], np.ndarray]:
         if callable(mapping):
             return mapping
         if mapping == "log":
@@ -108,7 +113,9 @@ class PPOSupervisor(Supervisor):
             return lambda a: (np.clip(a, -1.0, 1.0) + 1.0) / 2.0
         if mapping == "identity":
             return lambda a: np.clip(a, 0.0, 1.0)
-        raise ValueError(f"gamma_mapping must be one of {GAMMA_MAPPINGS} or a callable; got {mapping!r}")
+        raise ValueError(
+            f"gamma_mapping must be one of {GAMMA_MAPPINGS} or a callable; got {mapping!r}"
+        )
 
     @staticmethod
     def _load_norm(path: Path) -> dict[str, Any] | None:
@@ -124,14 +131,18 @@ class PPOSupervisor(Supervisor):
             var = np.asarray(rms.var, dtype=np.float64)
             eps, clip = float(vn.epsilon), float(vn.clip_obs)
         except Exception as exc:  # truncated, corrupt or not a VecNormalize pickle
-            raise ValueError(f"VecNormalize file {path} could not be read as VecNormalize "
-                             f"statistics ({type(exc).__name__}: {exc})") from exc
+            raise ValueError(
+                f"VecNormalize file {path} could not be read as VecNormalize "
+                f"statistics ({type(exc).__name__}: {exc})"
+            ) from exc
         if mean.shape != (OBS_DIM,):
             raise ValueError(f"VecNormalize obs_rms must have shape ({OBS_DIM},); got {mean.shape}")
         return {"mean": mean, "std": np.sqrt(var + eps), "clip": clip}
 
     @classmethod
-    def from_dir(cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any) -> "PPOSupervisor":
+    def from_dir(
+        cls, run_dir: str | Path, prefer_best: bool = False, **kwargs: Any
+    ) -> PPOSupervisor:
         """Load a trained run directory: the files :meth:`PolicyDir.select` names (the model,
         the VecNormalize statistics saved with it) and ``gamma_min`` from its ``config.yaml``.
         ``kwargs`` override these and go to ``__init__``. A config with ``norm_obs: true``
@@ -140,12 +151,16 @@ class PPOSupervisor(Supervisor):
         run = PolicyDir(run_dir)
         files = run.select(prefer_best)
         trained = run.training()
-        if (trained["norm_obs"] and files.vecnormalize is None
-                and kwargs.get("vecnormalize_path") is None):
+        if (
+            trained["norm_obs"]
+            and files.vecnormalize is None
+            and kwargs.get("vecnormalize_path") is None
+        ):
             want = run.best_vecnormalize if files.model == run.best_model else run.vecnormalize
             raise FileNotFoundError(
                 f"VecNormalize file not found: {want} ({run.config} says normalize.norm_obs: "
-                f"true, so {files.model.name} expects normalised observations)")
+                f"true, so {files.model.name} expects normalised observations)"
+            )
         kwargs.setdefault("vecnormalize_path", files.vecnormalize)
         kwargs.setdefault("trained_on", (trained["law"], trained["weighting"]))
         kwargs.setdefault("trained_sampling", trained["sampling"])
@@ -169,20 +184,27 @@ class PPOSupervisor(Supervisor):
             here = (cfg.law, cfg.weighting)
             law, wgt = self.trained_on
             if (law is not None and law != here[0]) or (wgt is not None and wgt != here[1]):
-                self._warn_once(here, f"PPO policy {self.model_path} was trained on law/weighting "
-                                      f"{law}/{wgt} but runs on {here[0]}/{here[1]}")
+                self._warn_once(
+                    here,
+                    f"PPO policy {self.model_path} was trained on law/weighting "
+                    f"{law}/{wgt} but runs on {here[0]}/{here[1]}",
+                )
         ts = self.trained_sampling
         if ts:
             metric, period = ts.get("wrench_metric"), ts.get("control_period")
             if metric is not None and metric != cfg.wrench_metric:
-                self._warn_once(("wrench_metric", cfg.wrench_metric),
-                                f"PPO policy {self.model_path} was trained with wrench_metric "
-                                f"{metric} but runs with {cfg.wrench_metric}")
+                self._warn_once(
+                    ("wrench_metric", cfg.wrench_metric),
+                    f"PPO policy {self.model_path} was trained with wrench_metric "
+                    f"{metric} but runs with {cfg.wrench_metric}",
+                )
             if period is not None and abs(period - cfg.control_period) > 1e-12 * period:
-                self._warn_once(("control_dt", cfg.control_period),
-                                f"PPO policy {self.model_path} was trained with the law sampled "
-                                f"every {period} s (control_dt) but runs with "
-                                f"{cfg.control_period} s")
+                self._warn_once(
+                    ("control_dt", cfg.control_period),
+                    f"PPO policy {self.model_path} was trained with the law sampled "
+                    f"every {period} s (control_dt) but runs with "
+                    f"{cfg.control_period} s",
+                )
 
     def _warn_once(self, key: tuple, message: str) -> None:
         if key not in self._warned:
@@ -202,8 +224,9 @@ class PPOSupervisor(Supervisor):
         return np.asarray(self._map(np.asarray(action, dtype=np.float64).reshape(-1)))
 
     def __repr__(self) -> str:
-        return (f"PPOSupervisor(model_path={str(self.model_path)!r}, vecnormalize_path="
-                f"{str(self.vecnormalize_path) if self.vecnormalize_path else None!r}, "
-                f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min}, "
-                f"gamma_center={self.gamma_center})")
-
+        return (
+            f"PPOSupervisor(model_path={str(self.model_path)!r}, vecnormalize_path="
+            f"{str(self.vecnormalize_path) if self.vecnormalize_path else None!r}, "
+            f"gamma_mapping={self.gamma_mapping!r}, gamma_min={self.gamma_min}, "
+            f"gamma_center={self.gamma_center})"
+        )

@@ -33,9 +33,10 @@ import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Any, Literal
 
 from flexbase.configs import CONFIG_DIR
+
 from flexbase_env.config import ConfigError, from_tagged, read_yaml, setting
 
 from .base import Supervisor
@@ -62,11 +63,11 @@ class FuzzyConfig:
     """The fuzzy supervisor (§7.3): a Table V ``case`` or explicit ``b`` and ``d``."""
 
     type: Literal["fuzzy"] = "fuzzy"
-    case: Optional[str] = setting(None, choices=tuple(CASES))
-    b: Optional[float] = setting(None, 0.0, 1.0)
-    d: Optional[float] = setting(None, 0.0, 1.0)
-    speed_limit_deg_s: Optional[float] = setting(None, 0.0, lo_open=True)
-    idle_gamma: Optional[float] = setting(None, 0.0, 1.0)
+    case: str | None = setting(None, choices=tuple(CASES))
+    b: float | None = setting(None, 0.0, 1.0)
+    d: float | None = setting(None, 0.0, 1.0)
+    speed_limit_deg_s: float | None = setting(None, 0.0, lo_open=True)
+    idle_gamma: float | None = setting(None, 0.0, 1.0)
     description: str = ""
 
     def _check(self, path: str) -> None:
@@ -74,8 +75,9 @@ class FuzzyConfig:
         if self.case is not None and (self.b is not None or self.d is not None):
             raise ConfigError(f"{pre}fuzzy supervisor: give either 'case' or 'b' and 'd', not both")
         if self.case is None and (self.b is None or self.d is None):
-            raise ConfigError(f"{pre}fuzzy supervisor needs 'case' (one of {sorted(CASES)}) "
-                              "or both 'b' and 'd'")
+            raise ConfigError(
+                f"{pre}fuzzy supervisor needs 'case' (one of {sorted(CASES)}) or both 'b' and 'd'"
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,10 +86,10 @@ class PPOConfig:
 
     type: Literal["ppo"] = "ppo"
     path: str = setting()
-    vecnormalize_path: Optional[str] = None
+    vecnormalize_path: str | None = None
     gamma_mapping: str = setting("log", choices=GAMMA_MAPPINGS)
-    gamma_min: Optional[float] = setting(None, 0.0, 1.0, lo_open=True, hi_open=True)
-    prefer_best: Optional[bool] = None
+    gamma_min: float | None = setting(None, 0.0, 1.0, lo_open=True, hi_open=True)
+    prefer_best: bool | None = None
     description: str = ""
 
 
@@ -104,16 +106,17 @@ class OracleConfig:
     popsize: int = setting(16, 2, 10_000)
     sigma0: float = setting(0.5, 0.0, 5.0, lo_open=True)
     seed: int = setting(0, 0)
-    cache_dir: Optional[str] = None
+    cache_dir: str | None = None
     description: str = ""
 
 
-SupervisorConfig = Union[FixedConfig, FuzzyConfig, PPOConfig, OracleConfig]
+SupervisorConfig = FixedConfig | FuzzyConfig | PPOConfig | OracleConfig
 SUPERVISOR_CONFIGS: tuple[type, ...] = (FixedConfig, FuzzyConfig, PPOConfig, OracleConfig)
 
 
-def parse_supervisor_config(data: Mapping[str, Any] | SupervisorConfig,
-                            path: str = "supervisor") -> SupervisorConfig:
+def parse_supervisor_config(
+    data: Mapping[str, Any] | SupervisorConfig, path: str = "supervisor"
+) -> SupervisorConfig:
     """The validated config dataclass of a supervisor mapping (tagged union on ``type``)."""
     return from_tagged(SUPERVISOR_CONFIGS, data, path)
 
@@ -147,32 +150,42 @@ def load_supervisor_config(spec: str) -> dict[str, Any]:
     if not isinstance(spec, str) or not spec:
         raise ConfigError(f"supervisor spec must be a non-empty string; got {spec!r}")
     if spec == "baseline":
-        raise ConfigError("'baseline' is not a supervisor: it is a redundancy law, "
-                          "use the env option law='baseline'")
+        raise ConfigError(
+            "'baseline' is not a supervisor: it is a redundancy law, "
+            "use the env option law='baseline'"
+        )
     if _is_path_spec(spec):
         p = Path(spec).expanduser()
         if p.is_dir():
             if not PolicyDir(p).is_run():
-                raise ConfigError(f"supervisor {spec!r}: directory holds no trained run "
-                                  f"(no {' or '.join(PolicyDir.MODELS)})")
+                raise ConfigError(
+                    f"supervisor {spec!r}: directory holds no trained run "
+                    f"(no {' or '.join(PolicyDir.MODELS)})"
+                )
             return {"type": "ppo", "path": str(p.resolve())}
         if p.is_file() and p.suffix in (".yaml", ".yml"):
             return read_yaml(p, "supervisor config")
-        raise ConfigError(f"supervisor {spec!r}: no such YAML file or run directory (expected "
-                          "a name of configs/supervisors/*.yaml, fixed_<gamma>, a YAML file or "
-                          "a trained run directory)")
+        raise ConfigError(
+            f"supervisor {spec!r}: no such YAML file or run directory (expected "
+            "a name of configs/supervisors/*.yaml, fixed_<gamma>, a YAML file or "
+            "a trained run directory)"
+        )
     path = SUPERVISOR_CONFIG_DIR / f"{spec}.yaml"
     if path.is_file():
         return read_yaml(path, "supervisor config")
     if spec.startswith("fixed_"):
         try:
-            gamma = float(spec[len("fixed_"):])
+            gamma = float(spec[len("fixed_") :])
         except ValueError:
-            raise ConfigError(f"cannot parse gamma from supervisor name {spec!r} "
-                              "(expected fixed_<number>, e.g. fixed_0.3)") from None
+            raise ConfigError(
+                f"cannot parse gamma from supervisor name {spec!r} "
+                "(expected fixed_<number>, e.g. fixed_0.3)"
+            ) from None
         return {"type": "fixed", "gamma": gamma}
-    raise ConfigError(f"unknown supervisor {spec!r}; available: {available_supervisors()}, "
-                      "fixed_<gamma>, a YAML file or a trained run directory")
+    raise ConfigError(
+        f"unknown supervisor {spec!r}; available: {available_supervisors()}, "
+        "fixed_<gamma>, a YAML file or a trained run directory"
+    )
 
 
 def make_supervisor(spec: str | Mapping[str, Any] | Supervisor, **overrides: Any) -> Supervisor:
@@ -190,7 +203,9 @@ def make_supervisor(spec: str | Mapping[str, Any] | Supervisor, **overrides: Any
     elif isinstance(spec, Mapping):
         data, where = dict(spec), "supervisor"
     else:
-        raise TypeError(f"supervisor spec must be a name, a mapping or a Supervisor; got {type(spec).__name__}")
+        raise TypeError(
+            f"supervisor spec must be a name, a mapping or a Supervisor; got {type(spec).__name__}"
+        )
     data.update(overrides)
     return build_supervisor(parse_supervisor_config(data, where))
 
@@ -200,16 +215,24 @@ def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
     if isinstance(cfg, FixedConfig):
         return FixedGamma(cfg.gamma)
     if isinstance(cfg, FuzzyConfig):
-        extra = {k: getattr(cfg, k) for k in ("speed_limit_deg_s", "idle_gamma")
-                 if getattr(cfg, k) is not None}
+        extra = {
+            k: getattr(cfg, k)
+            for k in ("speed_limit_deg_s", "idle_gamma")
+            if getattr(cfg, k) is not None
+        }
         if cfg.case is not None:
             return FuzzySupervisor.from_case(cfg.case, **extra)
         return FuzzySupervisor(cfg.b, cfg.d, **extra)
     if isinstance(cfg, OracleConfig):
         from .oracle import OracleSettings, OracleSupervisor
 
-        settings = OracleSettings(segments=cfg.segments, budget=cfg.budget, popsize=cfg.popsize,
-                                  sigma0=cfg.sigma0, seed=cfg.seed)
+        settings = OracleSettings(
+            segments=cfg.segments,
+            budget=cfg.budget,
+            popsize=cfg.popsize,
+            sigma0=cfg.sigma0,
+            seed=cfg.seed,
+        )
         return OracleSupervisor(settings, cfg.cache_dir)
     return _build_ppo(cfg)
 
@@ -241,8 +264,10 @@ def ppo_files(cfg: PPOConfig) -> tuple[Path, Path | None, Path | None]:
         raise ConfigError("'prefer_best' only applies when 'path' is a run directory")
     model = path if path.suffix == ".zip" else path.with_name(path.name + ".zip")
     if not model.is_file():
-        raise FileNotFoundError(f"PPO policy not found at {path} (no directory, no {model.name}); "
-                                "train it first or fix 'path'")
+        raise FileNotFoundError(
+            f"PPO policy not found at {path} (no directory, no {model.name}); "
+            "train it first or fix 'path'"
+        )
     if vn_override is not None and not vn_override.is_file():
         raise FileNotFoundError(f"VecNormalize file not found: {vn_override}")
     return model, vn_override, None
@@ -266,5 +291,6 @@ def _build_ppo(cfg: PPOConfig) -> Supervisor:
 def config_dict(cfg: SupervisorConfig) -> dict[str, Any]:
     """The plain mapping of a config without its description and unset (None) options:
     what the evaluation keys a run on."""
-    return {k: v for k, v in dataclasses.asdict(cfg).items()
-            if k != "description" and v is not None}
+    return {
+        k: v for k, v in dataclasses.asdict(cfg).items() if k != "description" and v is not None
+    }

@@ -27,8 +27,9 @@ PAYLOAD_T = 1133.98  # kg, 2500 lb (trajectory T)
 CSTEP = 1e-30  # complex-step size
 
 
-def model_config(com_fraction: float | None = None, gravity=None,
-                 damping_ratio: float | None = None) -> ModelConfig:
+def model_config(
+    com_fraction: float | None = None, gravity=None, damping_ratio: float | None = None
+) -> ModelConfig:
     """Table II config with optional overrides (built as a custom ModelConfig)."""
     cfg = load_model_config()
     kw = {}
@@ -100,7 +101,9 @@ class IndependentChain:
         Jc = self.point_jacobians(q)
         v = Jc @ qd  # (6, 2)
         w = self.omega_rows() @ qd
-        return 0.5 * float(np.sum(self.masses() * np.sum(v * v, axis=1))) + 0.5 * float(self.I @ (w * w))
+        return 0.5 * float(np.sum(self.masses() * np.sum(v * v, axis=1))) + 0.5 * float(
+            self.I @ (w * w)
+        )
 
     def mass_matrix(self, q):
         """Hessian of T in q̇ (T is exactly quadratic in q̇, so polarization is exact)."""
@@ -178,7 +181,9 @@ class IndependentChain:
         e²/6·|J'''|·|θ̇|³ ~ 1e-11, rounding ε·|J|/e ~ 1e-11."""
         theta = np.asarray(theta, float)
         thetad = np.asarray(thetad, float)
-        return (self.robot_jacobian(theta + e * thetad) - self.robot_jacobian(theta - e * thetad)) / (2 * e)
+        return (
+            self.robot_jacobian(theta + e * thetad) - self.robot_jacobian(theta - e * thetad)
+        ) / (2 * e)
 
 
 # -------------------------------------------------------------------- fixtures
@@ -219,8 +224,9 @@ def model_undamped():
     return FlexBaseModel(model_config(damping_ratio=0.0), payload_mass=PAYLOAD_T)
 
 
-def random_states(model, rng, n, th_spread=0.6, p_amp=2e-3, pd_amp=2e-2, thd_amp=0.8,
-                  sigma_min=0.15):
+def random_states(
+    model, rng, n, th_spread=0.6, p_amp=2e-3, pd_amp=2e-2, thd_amp=0.8, sigma_min=0.15
+):
     """n random (q, q̇) near the reference pose, with J well conditioned (σ_min(J) > sigma_min)."""
     out = []
     q0 = model.reference_configuration
@@ -246,6 +252,30 @@ def _no_bare_top_level_imports():
     yield
     import sys
 
-    bare = [name for name in ("evaluate", "train", "supervisors", "configs")
-            if str(getattr(sys.modules.get(name), "__file__", "") or "").startswith(str(_REPO))]
+    bare = [
+        name
+        for name in ("evaluate", "train", "supervisors", "configs")
+        if str(getattr(sys.modules.get(name), "__file__", "") or "").startswith(str(_REPO))
+    ]
     assert not bare, f"imported {bare} as top-level modules: import flexbase.<name> instead"
+
+
+@pytest.fixture
+def spy(monkeypatch):
+    """The run specs the evaluation harness actually simulates (one by one or in a batch)."""
+    from flexbase.evaluate import run as R
+
+    calls = []
+    real, real_batch = R.execute, R.execute_batch
+
+    def counting(spec, runs_dir):
+        calls.append(spec)
+        return real(spec, runs_dir)
+
+    def counting_batch(specs, runs_dir):  # fixed-γ and fuzzy runs, on the batched kernel
+        calls.extend(specs)
+        return real_batch(specs, runs_dir)
+
+    monkeypatch.setattr(R, "execute", counting)
+    monkeypatch.setattr(R, "execute_batch", counting_batch)
+    return calls

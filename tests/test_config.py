@@ -9,23 +9,24 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from flexbase.configs import CONFIG_DIR
 
 import flexbase_env  # noqa: F401
-from flexbase.configs import CONFIG_DIR
 from flexbase_env.config import (
+    GENERATED_DEFAULTS,
     ConfigError,
     EnvConfig,
     ManeuverConfig,
     ModelConfig,
     RandomManeuverConfig,
     from_dict,
+    generated_defaults,
     load_env_config,
     load_model_config,
-    read_yaml,
     parse_yaml,
+    read_yaml,
     to_dict,
 )
-from flexbase_env.config import GENERATED_DEFAULTS, generated_defaults
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import load_random_config, named_maneuver, resolve_maneuver
 from flexbase_env.model import FlexBaseModel
@@ -69,26 +70,32 @@ def test_unknown_key_env():
 
 
 def test_unknown_key_reward():
-    msg = expect(lambda: load_env_config(reward={"energy_weight": 1.0, "bonus": 3}),
-                 "env.reward", "bonus")
+    msg = expect(
+        lambda: load_env_config(reward={"energy_weight": 1.0, "bonus": 3}), "env.reward", "bonus"
+    )
     assert "termination_weight" in msg
 
 
 def test_unknown_key_maneuver():
-    msg = expect(lambda: resolve_maneuver({"payload_mass": 10.0, "duration": 3}), "maneuver",
-                 "duration")
+    msg = expect(
+        lambda: resolve_maneuver({"payload_mass": 10.0, "duration": 3}), "maneuver", "duration"
+    )
     assert "T_m" in msg
 
 
 def test_unknown_key_random_maneuver():
-    expect(lambda: load_random_config({"T_m": [2.0, 3.0], "speed": [1, 2]}), "random_maneuver",
-           "speed")
+    expect(
+        lambda: load_random_config({"T_m": [2.0, 3.0], "speed": [1, 2]}), "random_maneuver", "speed"
+    )
 
 
 def test_not_a_mapping():
     expect(lambda: load_env_config(reward=[1, 2, 3]), "env.reward", "mapping")
-    expect(lambda: load_model_config({**table2(), "links": [1, 2, 3, 4, 5]}), "model.links[0]",
-           "mapping")
+    expect(
+        lambda: load_model_config({**table2(), "links": [1, 2, 3, 4, 5]}),
+        "model.links[0]",
+        "mapping",
+    )
 
 
 def test_missing_file():
@@ -102,8 +109,11 @@ def test_wrong_type_for_number(value):
 
 
 def test_bool_for_number_in_model():
-    expect(lambda: load_model_config({**table2(), "damping_ratio": False}), "model.damping_ratio",
-           "[0.0, 1.0)")
+    expect(
+        lambda: load_model_config({**table2(), "damping_ratio": False}),
+        "model.damping_ratio",
+        "[0.0, 1.0)",
+    )
     expect(lambda: load_model_config(with_link(0, mass=True)), "model.links[0].mass", "(0.0, inf)")
 
 
@@ -116,19 +126,26 @@ def test_wrong_type_for_integer():
 def test_wrong_type_for_string_and_list():
     expect(lambda: load_env_config(law=3), "env.law", "string")
     expect(lambda: load_model_config({**table2(), "stiffness": "1e6"}), "model.stiffness", "list")
-    expect(lambda: load_model_config({**table2(), "stiffness": ["a", 1.0]}), "model.stiffness[0]",
-           "number")
+    expect(
+        lambda: load_model_config({**table2(), "stiffness": ["a", 1.0]}),
+        "model.stiffness[0]",
+        "number",
+    )
 
 
-@pytest.mark.parametrize("key,value,n", [
-    ("stiffness", [1e6, 2e6, 3e6], "2"),
-    ("base_nominal_deg", [60.0], "2"),
-    ("robot_initial_deg", [0.0, 75.0], "3"),
-    ("gravity", [], "2"),
-])
+@pytest.mark.parametrize(
+    "key,value,n",
+    [
+        ("stiffness", [1e6, 2e6, 3e6], "2"),
+        ("base_nominal_deg", [60.0], "2"),
+        ("robot_initial_deg", [0.0, 75.0], "3"),
+        ("gravity", [], "2"),
+    ],
+)
 def test_wrong_list_length(key, value, n):
-    expect(lambda: load_model_config({**table2(), key: value}), f"model.{key}",
-           f"list of {n} values")
+    expect(
+        lambda: load_model_config({**table2(), key: value}), f"model.{key}", f"list of {n} values"
+    )
 
 
 def test_wrong_number_of_links():
@@ -138,29 +155,40 @@ def test_wrong_number_of_links():
 
 
 def test_maneuver_list_length():
-    expect(lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.2, 0.3], "T_m": 3.0}),
-           "maneuver.d_m", "list of 2 values")
+    expect(
+        lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.2, 0.3], "T_m": 3.0}),
+        "maneuver.d_m",
+        "list of 2 values",
+    )
 
 
 # ---------------------------------------------------------------------------- non-physical
 @pytest.mark.parametrize("i", [0, 2, 4])
 @pytest.mark.parametrize("value", [0.0, -1.0, float("nan"), float("inf")])
 def test_mass_not_positive(i, value):
-    expect(lambda: load_model_config(with_link(i, mass=value)), f"model.links[{i}].mass",
-           "(0.0, inf)")
+    expect(
+        lambda: load_model_config(with_link(i, mass=value)), f"model.links[{i}].mass", "(0.0, inf)"
+    )
 
 
 @pytest.mark.parametrize("value", [0.0, -0.5])
 def test_length_not_positive(value):
-    expect(lambda: load_model_config(with_link(1, length=value)), "model.links[1].length",
-           "(0.0, inf)")
+    expect(
+        lambda: load_model_config(with_link(1, length=value)), "model.links[1].length", "(0.0, inf)"
+    )
 
 
 def test_inertia_and_com_fraction():
-    expect(lambda: load_model_config(with_link(2, inertia=-1.0)), "model.links[2].inertia",
-           "[0.0, inf)")
-    expect(lambda: load_model_config(with_link(2, com_fraction=1.5)),
-           "model.links[2].com_fraction", "[0.0, 1.0]")
+    expect(
+        lambda: load_model_config(with_link(2, inertia=-1.0)),
+        "model.links[2].inertia",
+        "[0.0, inf)",
+    )
+    expect(
+        lambda: load_model_config(with_link(2, com_fraction=1.5)),
+        "model.links[2].com_fraction",
+        "[0.0, 1.0]",
+    )
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, -1e-9, 2.0, float("nan")])
@@ -183,8 +211,11 @@ def test_zero_stiffness_allowed():
 
 @pytest.mark.parametrize("value", [1.0, -0.1, 1.5])
 def test_damping_ratio_outside_unit_interval(value):
-    expect(lambda: load_model_config({**table2(), "damping_ratio": value}),
-           "model.damping_ratio", "[0.0, 1.0)")
+    expect(
+        lambda: load_model_config({**table2(), "damping_ratio": value}),
+        "model.damping_ratio",
+        "[0.0, 1.0)",
+    )
 
 
 @pytest.mark.parametrize("value", [0.0, 0.999])
@@ -205,8 +236,11 @@ def test_unknown_weighting():
 
 
 def test_hard_limit_below_joint_speed_limit():
-    msg = expect(lambda: load_env_config(hard_speed_limit_deg_s=100.0),
-                 "env.hard_speed_limit_deg_s", "joint_speed_limit_deg_s")
+    msg = expect(
+        lambda: load_env_config(hard_speed_limit_deg_s=100.0),
+        "env.hard_speed_limit_deg_s",
+        "joint_speed_limit_deg_s",
+    )
     assert ">=" in msg and "135" in msg
     # equal is allowed
     assert load_env_config(hard_speed_limit_deg_s=135.0).hard_speed_limit_deg_s == 135.0
@@ -223,16 +257,22 @@ def test_negative_reward_weight(key):
 
 
 def test_negative_payload():
-    expect(lambda: resolve_maneuver({"payload_mass": -1.0, "d_m": [0.1, 0.0], "T_m": 3.0}),
-           "maneuver.payload_mass", "[0.0, 30000.0]")
+    expect(
+        lambda: resolve_maneuver({"payload_mass": -1.0, "d_m": [0.1, 0.0], "T_m": 3.0}),
+        "maneuver.payload_mass",
+        "[0.0, 30000.0]",
+    )
     expect(lambda: FlexBaseModel(payload_mass=-5.0), "payload_mass", "[0, inf)")
     expect(lambda: FlexBaseModel(payload_mass=float("nan")), "payload_mass", "[0, inf)")
 
 
 @pytest.mark.parametrize("value", [0.0, -3.0, 1e4])
 def test_maneuver_duration(value):
-    expect(lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.0], "T_m": value}),
-           "maneuver.T_m", "[0.1, 600.0]")
+    expect(
+        lambda: resolve_maneuver({"payload_mass": 0.0, "d_m": [0.1, 0.0], "T_m": value}),
+        "maneuver.T_m",
+        "[0.1, 600.0]",
+    )
 
 
 def test_unknown_named_maneuver():
@@ -241,10 +281,12 @@ def test_unknown_named_maneuver():
 
 
 def test_random_ranges_low_above_high():
-    expect(lambda: load_random_config({"T_m": [4.0, 3.0]}), "random_maneuver.T_m",
-           "low <= high")
-    expect(lambda: load_random_config({"payload_mass": [-1.0, 10.0]}),
-           "random_maneuver.payload_mass[0]", "[0.0, 30000.0]")
+    expect(lambda: load_random_config({"T_m": [4.0, 3.0]}), "random_maneuver.T_m", "low <= high")
+    expect(
+        lambda: load_random_config({"payload_mass": [-1.0, 10.0]}),
+        "random_maneuver.payload_mass[0]",
+        "[0.0, 30000.0]",
+    )
 
 
 def test_config_error_is_value_error():
@@ -265,24 +307,40 @@ def test_gym_make_bad_law_weighting_maneuver():
     expect(lambda: gym.make("FlexBase-v1", law="nope"), "env.law", "must be one of")
     expect(lambda: gym.make("FlexBase-v1", weighting="W0"), "env.weighting", "must be one of")
     expect(lambda: gym.make("FlexBase-v1", maneuver="X"), "maneuver", "'T'")
-    expect(lambda: gym.make("FlexBase-v1", maneuver={"payload_mass": -2.0, "d_m": [0.1, 0.0],
-                                                      "T_m": 3.0}),
-           "maneuver.payload_mass", "[0.0, 30000.0]")
-    expect(lambda: gym.make("FlexBase-v1", model={**table2(), "damping_ratio": 1.0}),
-           "model.damping_ratio", "[0.0, 1.0)")
-    expect(lambda: gym.make("FlexBase-v1", config={"reward": {"energy_weight": "x"}}),
-           "env.reward.energy_weight", "number")
+    expect(
+        lambda: gym.make(
+            "FlexBase-v1", maneuver={"payload_mass": -2.0, "d_m": [0.1, 0.0], "T_m": 3.0}
+        ),
+        "maneuver.payload_mass",
+        "[0.0, 30000.0]",
+    )
+    expect(
+        lambda: gym.make("FlexBase-v1", model={**table2(), "damping_ratio": 1.0}),
+        "model.damping_ratio",
+        "[0.0, 1.0)",
+    )
+    expect(
+        lambda: gym.make("FlexBase-v1", config={"reward": {"energy_weight": "x"}}),
+        "env.reward.energy_weight",
+        "number",
+    )
 
 
 def test_reset_option_bad_maneuver():
     env = FlexBaseEnv()
-    expect(lambda: env.reset(options={"maneuver": {"payload_mass": 0.0, "d_m": [0.1, 0.0],
-                                                   "T_m": -1.0}}), "maneuver.T_m", "[0.1, 600.0]")
+    expect(
+        lambda: env.reset(
+            options={"maneuver": {"payload_mass": 0.0, "d_m": [0.1, 0.0], "T_m": -1.0}}
+        ),
+        "maneuver.T_m",
+        "[0.1, 600.0]",
+    )
 
 
 def test_env_overrides_reach_the_config():
-    env = FlexBaseEnv(maneuver="Y", law="gpm", weighting="W3", dt=0.005,
-                      reward={"energy_weight": 2.0})
+    env = FlexBaseEnv(
+        maneuver="Y", law="gpm", weighting="W3", dt=0.005, reward={"energy_weight": 2.0}
+    )
     assert env.config.law == "gpm" and env.config.weighting == "W3" and env.config.dt == 0.005
     assert env.config.reward.energy_weight == 2.0 and env.config.reward.speed_weight == 10.0
 
@@ -313,10 +371,13 @@ def test_env_defaults():
     assert cfg.duration_factor == 2.0
 
 
-@pytest.mark.parametrize("name,payload,d_m,T_m", [
-    ("T", 1133.98, (-0.78, 0.15), 3.0),
-    ("Y", 453.59, (-1.12, 0.06), 3.5),
-])
+@pytest.mark.parametrize(
+    "name,payload,d_m,T_m",
+    [
+        ("T", 1133.98, (-0.78, 0.15), 3.0),
+        ("Y", 453.59, (-1.12, 0.06), 3.5),
+    ],
+)
 def test_maneuver_yaml_matches_thesis(name, payload, d_m, T_m):
     m = named_maneuver(name)
     assert m == resolve_maneuver(name)
@@ -338,8 +399,13 @@ def test_random_yaml_loads():
     assert cfg == from_dict(RandomManeuverConfig, read_yaml("maneuvers/random.yaml"))
 
 
-@pytest.mark.parametrize("path", sorted(p.relative_to(CONFIG_DIR).as_posix()
-                                        for p in (Path(CONFIG_DIR) / "maneuvers").glob("*.yaml")))
+@pytest.mark.parametrize(
+    "path",
+    sorted(
+        p.relative_to(CONFIG_DIR).as_posix()
+        for p in (Path(CONFIG_DIR) / "maneuvers").glob("*.yaml")
+    ),
+)
 def test_every_maneuver_yaml_loads(path):
     data = read_yaml(path)
     cls = RandomManeuverConfig if path.endswith("random.yaml") else ManeuverConfig
@@ -359,7 +425,9 @@ def test_generated_default_files_are_current(rel):
     """configs/ files that list defaults are generated from the dataclasses (one copy of each
     default): the file on disk is the generated text, and it loads back to the defaults."""
     text = generated_defaults()[rel]
-    assert (Path(CONFIG_DIR) / rel).read_text() == text, f"run `python -m flexbase.configs` to regenerate {rel}"
+    assert (Path(CONFIG_DIR) / rel).read_text() == text, (
+        f"run `python -m flexbase.configs` to regenerate {rel}"
+    )
     target = GENERATED_DEFAULTS[rel][0]
     mod, name = target.split(":")
     cls = getattr(__import__(mod, fromlist=[name]), name)
@@ -367,9 +435,20 @@ def test_generated_default_files_are_current(rel):
 
 
 def test_yaml_numbers_as_people_write_them():
-    data = parse_yaml("a: 5e-3\nb: 1.0e9\nc: 3e-4\nd: -2E+2\ne: 1\nf: .5\ng: 1_000\nh: '5e-3'\ni: .inf")
-    assert data == {"a": 5e-3, "b": 1.0e9, "c": 3e-4, "d": -200.0, "e": 1, "f": 0.5, "g": 1000,
-                    "h": "5e-3", "i": float("inf")}
+    data = parse_yaml(
+        "a: 5e-3\nb: 1.0e9\nc: 3e-4\nd: -2E+2\ne: 1\nf: .5\ng: 1_000\nh: '5e-3'\ni: .inf"
+    )
+    assert data == {
+        "a": 5e-3,
+        "b": 1.0e9,
+        "c": 3e-4,
+        "d": -200.0,
+        "e": 1,
+        "f": 0.5,
+        "g": 1000,
+        "h": "5e-3",
+        "i": float("inf"),
+    }
     assert type(data["e"]) is int and type(data["a"]) is float
     assert load_env_config(parse_yaml("dt: 5e-3\nsigma_min_tol: 1e-4")).dt == 5e-3
 
@@ -382,8 +461,12 @@ def test_yaml_file_with_exponent_numbers(tmp_path):
 
 
 def test_numpy_scalars_accepted():
-    cfg = load_env_config(dt=np.float64(0.005), substeps=np.int64(4), law=np.str_("gpm"),
-                          reward={"baseline_subtract": np.bool_(True)})
+    cfg = load_env_config(
+        dt=np.float64(0.005),
+        substeps=np.int64(4),
+        law=np.str_("gpm"),
+        reward={"baseline_subtract": np.bool_(True)},
+    )
     assert (cfg.dt, cfg.substeps, cfg.law, cfg.reward.baseline_subtract) == (0.005, 4, "gpm", True)
     assert type(cfg.substeps) is int and type(cfg.dt) is float
     assert load_env_config(dt=np.float32(0.01), control_dt=None).dt == pytest.approx(0.01, rel=1e-7)
@@ -397,5 +480,7 @@ def test_numpy_scalars_accepted():
 def test_laws_and_weightings_defined_once():
     from flexbase_env import laws
 
-    assert laws.LAWS is flexbase_env.config.LAWS and laws.WEIGHTINGS is flexbase_env.config.WEIGHTINGS
+    assert (
+        laws.LAWS is flexbase_env.config.LAWS and laws.WEIGHTINGS is flexbase_env.config.WEIGHTINGS
+    )
     assert [laws.LAW_IDS[n] for n in flexbase_env.config.LAWS] == list(range(5))

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import random_states
 
 N_STATES = 12
@@ -56,8 +55,12 @@ def test_com_fraction_changes_mass_matrix(model_T, model_com03, indep_com03):
     """Sanity that the com_fraction really enters (guards a test that could never fail)."""
     q = model_T.reference_configuration
     assert not np.allclose(model_com03.mass_matrix(q), model_T.mass_matrix(q), rtol=1e-3)
-    np.testing.assert_allclose(model_com03.mass_matrix(q), indep_com03.mass_matrix(q),
-                               rtol=0, atol=1e-11 * np.abs(indep_com03.mass_matrix(q)).max())
+    np.testing.assert_allclose(
+        model_com03.mass_matrix(q),
+        indep_com03.mass_matrix(q),
+        rtol=0,
+        atol=1e-11 * np.abs(indep_com03.mass_matrix(q)).max(),
+    )
 
 
 # ------------------------------------------------------------------ Coriolis / centrifugal
@@ -75,8 +78,9 @@ def test_bias_forces_quadratic_in_velocity(pair):
     model, _ = pair
     for q, qd in _states(model, 5, n=4):
         h1 = model.bias_forces(q, qd)
-        np.testing.assert_allclose(model.bias_forces(q, 3.0 * qd), 9.0 * h1, rtol=1e-12,
-                                   atol=1e-12 * np.abs(h1).max())
+        np.testing.assert_allclose(
+            model.bias_forces(q, 3.0 * qd), 9.0 * h1, rtol=1e-12, atol=1e-12 * np.abs(h1).max()
+        )
         assert np.all(model.bias_forces(q, np.zeros(5)) == 0.0)
 
 
@@ -104,8 +108,9 @@ def test_mass_matrix_derivative_against_independent_fd(pair):
     for q, _qd in _states(model, 7, n=5):
         scale = np.abs(ref.mass_matrix(q)).max()
         for k in range(5):
-            np.testing.assert_allclose(model.mass_matrix_derivative(q, k), ref.dM(q, k),
-                                       rtol=0, atol=1e-9 * scale)
+            np.testing.assert_allclose(
+                model.mass_matrix_derivative(q, k), ref.dM(q, k), rtol=0, atol=1e-9 * scale
+            )
 
 
 def test_mass_matrix_derivative_against_fd_of_model(model_T):
@@ -115,7 +120,9 @@ def test_mass_matrix_derivative_against_fd_of_model(model_T):
             d = np.zeros(5)
             d[k] = 1e-5
             fd = (model_T.mass_matrix(q + d) - model_T.mass_matrix(q - d)) / 2e-5
-            np.testing.assert_allclose(model_T.mass_matrix_derivative(q, k), fd, rtol=0, atol=1e-8 * scale)
+            np.testing.assert_allclose(
+                model_T.mass_matrix_derivative(q, k), fd, rtol=0, atol=1e-8 * scale
+            )
 
 
 def test_mass_matrix_derivative_rejects_bad_index(model_T):
@@ -144,8 +151,16 @@ def test_gravity_forces_are_gradient_of_independent_potential(model_gravity, ind
         # also a plain central difference of V (independent of the complex step);
         # truncation e²/6 |V'''| ~ 1e-12 |V|, rounding ε|V|/e
         e = 1e-5
-        fd = np.array([(indep_gravity.gravity_potential(q + e * d, g)
-                        - indep_gravity.gravity_potential(q - e * d, g)) / (2 * e) for d in np.eye(5)])
+        fd = np.array(
+            [
+                (
+                    indep_gravity.gravity_potential(q + e * d, g)
+                    - indep_gravity.gravity_potential(q - e * d, g)
+                )
+                / (2 * e)
+                for d in np.eye(5)
+            ]
+        )
         np.testing.assert_allclose(gf, fd, rtol=0, atol=1e-7 * np.abs(ref).max())
 
 
@@ -171,14 +186,25 @@ def test_joint_positions_and_robot_base_frame(model_com03, indep_com03):
         q = rng.uniform(-np.pi, np.pi, 5)
         P = model_com03.joint_positions(q)
         phi = np.cumsum(q)
-        joints = np.vstack([[0.0, 0.0], np.cumsum(indep_com03.L[:, None] * np.column_stack(
-            [np.cos(phi), np.sin(phi)]), axis=0)])
+        joints = np.vstack(
+            [
+                [0.0, 0.0],
+                np.cumsum(
+                    indep_com03.L[:, None] * np.column_stack([np.cos(phi), np.sin(phi)]), axis=0
+                ),
+            ]
+        )
         np.testing.assert_allclose(P, joints, atol=1e-12)
-        np.testing.assert_allclose(model_com03.ee_position_inertial(q), indep_com03.points(q)[-1], atol=1e-12)
+        np.testing.assert_allclose(
+            model_com03.ee_position_inertial(q), indep_com03.points(q)[-1], atol=1e-12
+        )
         origin, ang = model_com03.robot_base_frame(q)
         np.testing.assert_allclose(origin, joints[2], atol=1e-12)
         # EE inertial = origin + R(ang) · x_rel
         R = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
-        np.testing.assert_allclose(joints[2] + R @ indep_com03.ee_relative(q[2:]), joints[5], atol=1e-12)
-        np.testing.assert_allclose(model_com03.ee_position_relative(q[2:]), indep_com03.ee_relative(q[2:]),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            joints[2] + R @ indep_com03.ee_relative(q[2:]), joints[5], atol=1e-12
+        )
+        np.testing.assert_allclose(
+            model_com03.ee_position_relative(q[2:]), indep_com03.ee_relative(q[2:]), atol=1e-12
+        )

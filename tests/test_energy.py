@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import PAYLOAD_T, env_config, model_config, random_states
+
 from flexbase_env import dynamics as dyn
 from flexbase_env import simulator
 from flexbase_env.maneuver import named_maneuver
@@ -53,7 +53,8 @@ def test_free_vibration_undamped_conserves_total_energy(gravity, indep_T):
     g = (0.0, -9.81) if gravity else (0.0, 0.0)
     for x in X[:: len(X) // 4]:
         assert model.total_energy(x[:5], x[5:]) == pytest.approx(
-            indep_T.total_energy(x[:5], x[5:], g), rel=1e-11, abs=1e-9 * abs(E[0]))
+            indep_T.total_energy(x[:5], x[5:], g), rel=1e-11, abs=1e-9 * abs(E[0])
+        )
     if gravity:
         # potential has an arbitrary zero: use the oscillation energy scale (max − min of KE)
         scale = max(model.kinetic_energy(x[:5], x[5:]) for x in X)
@@ -61,8 +62,10 @@ def test_free_vibration_undamped_conserves_total_energy(gravity, indep_T):
         scale = E[0]
     drift = np.max(np.abs(E - E[0])) / scale
     bound = _rk4_energy_loss_bound(model.omega.max(), h, len(X) - 1)
-    print(f"\nfree vibration ({'gravity' if gravity else 'orbit'}): max |ΔE|/E = {drift:.3e} "
-          f"over {T} s (RK4 bound {bound:.2e})")
+    print(
+        f"\nfree vibration ({'gravity' if gravity else 'orbit'}): max |ΔE|/E = {drift:.3e} "
+        f"over {T} s (RK4 bound {bound:.2e})"
+    )
     # 2x the RK4 bound (nonlinear coupling, modes mixed) + rounding of E (~1e-13)
     assert drift <= 2.0 * bound + 1e-12
     assert np.ptp([x[0] for x in X]) > 1e-3  # it really vibrated
@@ -125,7 +128,7 @@ def _forced_run(model, law="rw_de", gamma=0.5, nsub=8, extra=1.0):
         xs = x.copy()
         st = simulator.step(prm, xs, k, gamma, hard, env.sigma_min_tol, diag)
         assert st == simulator.OK
-        thdd = diag[D_THDD:D_THDD + 3].copy()
+        thdd = diag[D_THDD : D_THDD + 3].copy()
         P = np.empty(nsub + 1)
         for j in range(nsub + 1):
             P[j] = _power(model, x[:5], x[5:], thdd)
@@ -145,8 +148,10 @@ def test_power_balance_along_forced_run(model_T):
     for nsub in (4, 8):
         E0, E1, W, Wabs = _forced_run(model_T, nsub=nsub)
         errs[nsub] = abs((E1 - E0) - W) / Wabs
-        print(f"\npower balance nsub={nsub}: ΔE = {E1 - E0:.6e} J, ∫P = {W:.6e} J, "
-              f"∫|P| = {Wabs:.3e} J, rel err = {errs[nsub]:.3e}")
+        print(
+            f"\npower balance nsub={nsub}: ΔE = {E1 - E0:.6e} J, ∫P = {W:.6e} J, "
+            f"∫|P| = {Wabs:.3e} J, rel err = {errs[nsub]:.3e}"
+        )
     # both the RK4 state error and Simpson's quadrature are O(h⁴): the mismatch must be tiny and
     # fall with h (unless at the rounding floor ~1e-12 of ∫|P|)
     assert errs[8] < 1e-7
@@ -166,7 +171,9 @@ def _closed_form_omegas(M, K):
 
 def test_model_omega_matches_closed_form(model_T, indep_T):
     Mpp = indep_T.mass_matrix(model_T.reference_configuration)[:2, :2]
-    np.testing.assert_allclose(model_T.omega, _closed_form_omegas(Mpp, model_T.stiffness_matrix), rtol=1e-10)
+    np.testing.assert_allclose(
+        model_T.omega, _closed_form_omegas(Mpp, model_T.stiffness_matrix), rtol=1e-10
+    )
 
 
 def _matrix_pencil_freqs(y, dt, order):
@@ -176,7 +183,7 @@ def _matrix_pencil_freqs(y, dt, order):
     rhs = []
     for s in y:
         for i in range(order, len(s)):
-            rows.append(s[i - order:i][::-1])
+            rows.append(s[i - order : i][::-1])
             rhs.append(s[i])
     a, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
     z = np.roots(np.concatenate([[1.0], -a]))
@@ -211,7 +218,7 @@ def test_natural_frequencies_from_free_vibration(model_undamped):
         spec = sum(np.abs(np.fft.rfft(win * ch, nfft)) for ch in p.T)
         band = np.abs(freqs - f_model) < 0.2  # the two modes are 1.03 Hz apart
         i = np.flatnonzero(band)[np.argmax(spec[band])]
-        la, lb, lc = np.log(spec[i - 1:i + 2])
+        la, lb, lc = np.log(spec[i - 1 : i + 2])
         delta = 0.5 * (la - lc) / (la - 2 * lb + lc)
         found.append(2 * np.pi * (freqs[i] + delta * (freqs[1] - freqs[0])))
     found = np.array(found)
@@ -228,10 +235,12 @@ def test_modal_damping_matrix_diagonalises(model_T):
     Mpp = model_T.mass_matrix(model_T.reference_configuration)[:2, :2]
     w = model_T.omega
     np.testing.assert_allclose(Phi.T @ Mpp @ Phi, np.eye(2), atol=1e-12)
-    np.testing.assert_allclose(Phi.T @ model_T.stiffness_matrix @ Phi, np.diag(w ** 2),
-                               rtol=0, atol=1e-10 * w.max() ** 2)
-    np.testing.assert_allclose(Phi.T @ model_T.damping_matrix @ Phi, np.diag(2 * 0.02 * w),
-                               rtol=0, atol=1e-12 * w.max())
+    np.testing.assert_allclose(
+        Phi.T @ model_T.stiffness_matrix @ Phi, np.diag(w**2), rtol=0, atol=1e-10 * w.max() ** 2
+    )
+    np.testing.assert_allclose(
+        Phi.T @ model_T.damping_matrix @ Phi, np.diag(2 * 0.02 * w), rtol=0, atol=1e-12 * w.max()
+    )
 
 
 @pytest.mark.parametrize("mode", [0, 1])
@@ -263,10 +272,10 @@ def test_log_decrement_of_single_mode_gives_two_percent(model_T, mode):
         if i == 0:
             peaks.append(y[0])  # t = 0 is a maximum (released from rest)
             continue
-        a, b, c = y[i - 1:i + 2]
+        a, b, c = y[i - 1 : i + 2]
         peaks.append(b - 0.125 * (a - c) ** 2 / (a - 2 * b + c))
     assert len(peaks) >= n_cycles + 1
     delta = np.log(peaks[0] / peaks[n_cycles]) / n_cycles
-    zeta = delta / np.sqrt(4 * np.pi ** 2 + delta ** 2)
+    zeta = delta / np.sqrt(4 * np.pi**2 + delta**2)
     print(f"\nmode {mode}: ω = {model.omega[mode]:.5f} rad/s, log decrement ζ = {zeta:.6f}")
     assert zeta == pytest.approx(0.02, abs=2e-4)

@@ -18,8 +18,20 @@ from flexbase_env.maneuver import command
 
 #: info keys the env documents (class docstring "Rewards"/"Episode End")
 STEP_INFO_KEYS = {
-    "t", "gamma", "u", "theta_dd_cmd", "q", "qd", "tau", "base_energy", "tracking_error",
-    "B_norm", "sigma_min_J", "reward_energy", "reward_speed", "reward_termination",
+    "t",
+    "gamma",
+    "u",
+    "theta_dd_cmd",
+    "q",
+    "qd",
+    "tau",
+    "base_energy",
+    "tracking_error",
+    "B_norm",
+    "sigma_min_J",
+    "reward_energy",
+    "reward_speed",
+    "reward_termination",
     "termination_reason",
 }
 RESET_INFO_KEYS = {"t", "maneuver", "baseline_mean_energy", "base_energy", "q", "qd"}
@@ -28,9 +40,7 @@ CUSTOM = {"name": "custom", "payload_mass": 200.0, "d_m": [-0.5, 0.1], "T_m": 2.
 
 #: checker warnings accepted by design: the action Box is [0, 1] (the weight γ, the
 #: env's action). The observation Box declares the ±1e6 clip, so no bound warning.
-ACCEPTED_WARNINGS = (
-    re.compile(r"symmetric and normalized Box action space"),
-)
+ACCEPTED_WARNINGS = (re.compile(r"symmetric and normalized Box action space"),)
 
 
 def act(g: float) -> np.ndarray:
@@ -53,8 +63,11 @@ def run(env, gammas, seed=None, options=None):
 
 
 def _unexpected(records):
-    return [str(w.message) for w in records
-            if not any(p.search(str(w.message)) for p in ACCEPTED_WARNINGS)]
+    return [
+        str(w.message)
+        for w in records
+        if not any(p.search(str(w.message)) for p in ACCEPTED_WARNINGS)
+    ]
 
 
 # ---------------------------------------------------------------------------- checkers
@@ -156,12 +169,15 @@ def test_random_maneuver_seeds():
 
 
 # ---------------------------------------------------------------------------- episode end
-@pytest.mark.parametrize("maneuver,kw,n_expected", [
-    ("T", {}, 600),
-    ("Y", {}, 700),
-    ("T", {"dt": 0.02, "duration_factor": 1.5}, 225),
-    (CUSTOM, {"duration_factor": 3.0}, 600),
-])
+@pytest.mark.parametrize(
+    "maneuver,kw,n_expected",
+    [
+        ("T", {}, 600),
+        ("Y", {}, 700),
+        ("T", {"dt": 0.02, "duration_factor": 1.5}, 225),
+        (CUSTOM, {"duration_factor": 3.0}, 600),
+    ],
+)
 def test_truncation_exactly_at_end_of_settling(maneuver, kw, n_expected):
     env = gym.make("FlexBase-v1", maneuver=maneuver, law="gpm", weighting="W2", **kw)
     obs, rew, infos, info0, term, trunc = run(env, [0.5])
@@ -195,8 +211,9 @@ def test_termination_rw_de_tiny_gamma_on_T():
     w_term = env.unwrapped.config.reward.termination_weight
     assert last["reward_termination"] == pytest.approx(-w_term * (env.unwrapped.n_steps - n))
     assert last["reward_termination"] < 0
-    assert rew[-1] == pytest.approx(last["reward_energy"] + last["reward_speed"]
-                                    + last["reward_termination"])
+    assert rew[-1] == pytest.approx(
+        last["reward_energy"] + last["reward_speed"] + last["reward_termination"]
+    )
     # earlier steps carry no termination penalty
     assert all(i["reward_termination"] == 0 and i["termination_reason"] == "" for i in infos[:-1])
 
@@ -235,12 +252,15 @@ def test_info_keys_finite_and_obs_consistent(law, weighting):
         assert o[O.SIGMA_MIN_J] == f32(info["sigma_min_J"])
         assert o[O.GAMMA_PREV] == f32(info["gamma"])
         # the current command only (eq. 126 at the time of the new state), never the future
-        np.testing.assert_allclose(o[O.XDD_CMD], command(uw.maneuver, info["t"]), rtol=1e-6,
-                                   atol=1e-7)
+        np.testing.assert_allclose(
+            o[O.XDD_CMD], command(uw.maneuver, info["t"]), rtol=1e-6, atol=1e-7
+        )
         assert info["reward_energy"] == pytest.approx(
-            -uw.config.reward.energy_weight * info["base_energy"] / ef_ref)
-        assert rew[k] == pytest.approx(info["reward_energy"] + info["reward_speed"]
-                                       + info["reward_termination"])
+            -uw.config.reward.energy_weight * info["base_energy"] / ef_ref
+        )
+        assert rew[k] == pytest.approx(
+            info["reward_energy"] + info["reward_speed"] + info["reward_termination"]
+        )
     assert obs[0][O.GAMMA_PREV] == 0.0
     assert infos[2]["gamma"] == 1.0 and infos[1]["gamma"] == pytest.approx(0.2)
     # the baseline applies no redundancy control
@@ -283,8 +303,9 @@ def test_non_finite_action_raises(bad):
     assert np.all(np.isfinite(obs)) and np.isfinite(r)
 
 
-@pytest.mark.parametrize("bad", [np.zeros(2, np.float32), np.zeros(0, np.float32),
-                                 np.zeros((2, 1), np.float32)])
+@pytest.mark.parametrize(
+    "bad", [np.zeros(2, np.float32), np.zeros(0, np.float32), np.zeros((2, 1), np.float32)]
+)
 def test_wrong_action_shape_raises(bad):
     env = FlexBaseEnv()
     env.reset(seed=0)
@@ -351,8 +372,13 @@ def test_non_finite_termination_info_finite():
     NaN/inf anywhere). (An unreachable maneuver, used before, is now rejected at construction.)
     The divergence to a non-finite state is FlexBase-v0's (at control_dt = 1 ms the joint speed
     passes even 1e5 °/s first), so the v0 settings are pinned."""
-    env = FlexBaseEnv(maneuver="T", law="rpa_de", weighting="W2", hard_speed_limit_deg_s=1e5,
-                      defaults=V0_ENV_SETTINGS)
+    env = FlexBaseEnv(
+        maneuver="T",
+        law="rpa_de",
+        weighting="W2",
+        hard_speed_limit_deg_s=1e5,
+        defaults=V0_ENV_SETTINGS,
+    )
     obs, rew, infos, info0, term, trunc = run(env, [0.0])
     last = infos[-1]
     assert term and last["termination_reason"] == "non_finite"

@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flexbase_env import ConfigError
-from flexbase_env import simulator
+from flexbase_env import ConfigError, simulator
 from flexbase_env.config import load_env_config
 from flexbase_env.dynamics import base_acceleration
 from flexbase_env.env import MAX_EPISODE_STEPS, FlexBaseEnv
@@ -60,13 +59,16 @@ def test_maneuver_mapping_requires_fields(missing):
         FlexBaseEnv(maneuver={})
 
 
-@pytest.mark.parametrize("key,value,allowed", [
-    ("payload_mass", 1e9, "30000"),
-    ("payload_mass", 30000.1, "30000"),
-    ("T_m", 1e-4, "[0.1, 600.0]"),
-    ("T_m", 0.05, "[0.1, 600.0]"),
-    ("payload_inertia", 1e7, "5000000.0"),
-])
+@pytest.mark.parametrize(
+    "key,value,allowed",
+    [
+        ("payload_mass", 1e9, "30000"),
+        ("payload_mass", 30000.1, "30000"),
+        ("T_m", 1e-4, "[0.1, 600.0]"),
+        ("T_m", 0.05, "[0.1, 600.0]"),
+        ("payload_inertia", 1e7, "5000000.0"),
+    ],
+)
 def test_maneuver_fields_bounded(key, value, allowed):
     with pytest.raises(ConfigError, match=rf"maneuver\.{key}") as e:
         FlexBaseEnv(maneuver={**T, key: value})
@@ -131,6 +133,7 @@ def test_singular_initial_pose_rejected_at_reset(pose):
         env.reset(options={"maneuver": m})
     model = {"robot_initial_deg": pose}
     from flexbase_env.config import load_model_config, to_dict
+
     cfg = {**to_dict(load_model_config()), **model}
     with pytest.raises(ConfigError, match=r"σ_min"):
         FlexBaseEnv(maneuver="random", model=cfg).reset(seed=0)
@@ -143,8 +146,10 @@ def test_kernel_singular_state_ends_as_singular_jacobian(law, weighting):
     tolerance at 0: a status, not a ZeroDivisionError."""
     model = FlexBaseModel(payload_mass=1133.98, robot_initial_deg=[0.0, 0.0, 0.0])
     from flexbase_env.maneuver import named_maneuver
-    prm = simulator.episode_params(model, named_maneuver("T"),
-                                   load_env_config(law=law, weighting=weighting))
+
+    prm = simulator.episode_params(
+        model, named_maneuver("T"), load_env_config(law=law, weighting=weighting)
+    )
     x = np.concatenate([model.reference_configuration, np.zeros(5)])
     diag = np.zeros(simulator.N_DIAG)
     st = simulator.step(prm, x, 0, 0.5, np.deg2rad(360.0), 0.0, diag)
@@ -177,7 +182,7 @@ def test_kernel_divisions_guarded_on_degenerate_parameters():
     x0 = np.concatenate([model.reference_configuration, np.zeros(5)])
     bad = prm.copy()
     bad[P_WMETRIC] = 1.0
-    bad[P_WM:P_WM + 4] = 0.0
+    bad[P_WM : P_WM + 4] = 0.0
     x, diag = x0.copy(), np.zeros(simulator.N_DIAG)
     assert simulator.step(bad, x, 0, 0.5, np.inf, 1e-3, diag) == simulator.OK
     assert np.all(np.isfinite(x))
@@ -210,8 +215,9 @@ def test_observation_space_bounds_are_finite_and_hold():
     assert term
 
 
-@pytest.mark.parametrize("bad", ["0.5", b"0.5", None, ["0.5"], [None], {"g": 0.5}, True,
-                                 np.array(["0.5"])])
+@pytest.mark.parametrize(
+    "bad", ["0.5", b"0.5", None, ["0.5"], [None], {"g": 0.5}, True, np.array(["0.5"])]
+)
 def test_non_numeric_action_rejected_by_type(bad):
     env = FlexBaseEnv()
     env.reset(seed=0)

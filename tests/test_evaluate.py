@@ -10,16 +10,15 @@ import json
 
 import pytest
 import yaml
-
 from flexbase.evaluate import grid as G
 from flexbase.evaluate import pool as P
-from flexbase.evaluate import run as R
 from flexbase.evaluate import spec as S
 from flexbase.evaluate import store
 from flexbase.evaluate.cli import main
 from flexbase.evaluate.config import load_evaluate_config, validate
 from flexbase.evaluate.report import write_report
 from flexbase.evaluate.study import run_study, study
+
 from flexbase_env.config import ConfigError
 
 #: short episodes: T_m = 3 s, 1·T_m at Δt = 0.02 s → 150 steps
@@ -31,25 +30,6 @@ def tiny_specs():
     specs, skipped = G.build_grid(SUPS, ["T"], ["rw_de"], ["W1"], ENV)
     assert skipped == {}
     return specs
-
-
-@pytest.fixture
-def spy(monkeypatch):
-    """Count the runs actually simulated (in-process grid)."""
-    calls = []
-    real, real_batch = R.execute, R.execute_batch
-
-    def counting(spec, runs_dir):
-        calls.append(spec.key)
-        return real(spec, runs_dir)
-
-    def counting_batch(specs, runs_dir):  # fixed-γ and fuzzy runs, on the batched kernel
-        calls.extend(s.key for s in specs)
-        return real_batch(specs, runs_dir)
-
-    monkeypatch.setattr(R, "execute", counting)
-    monkeypatch.setattr(R, "execute_batch", counting_batch)
-    return calls
 
 
 def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
@@ -65,9 +45,21 @@ def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
     with open(tmp_path / "metrics.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["supervisor"] for r in rows] == ["baseline", *SUPS]
-    for col in ("maneuver", "law", "weighting", "supervisor", "unstable", "e_norm", "CE_norm",
-                "peak_speed", "peak_speed_norm", "Ef_integral", "Ef_integral_norm",
-                "Ef_peak_norm", "Ef_final_norm"):
+    for col in (
+        "maneuver",
+        "law",
+        "weighting",
+        "supervisor",
+        "unstable",
+        "e_norm",
+        "CE_norm",
+        "peak_speed",
+        "peak_speed_norm",
+        "Ef_integral",
+        "Ef_integral_norm",
+        "Ef_peak_norm",
+        "Ef_final_norm",
+    ):
         assert col in rows[0], col
     assert float(rows[0]["Ef_integral_norm"]) == pytest.approx(1.0)
     assert float(rows[1]["Ef_integral_norm"]) != pytest.approx(1.0)
@@ -90,7 +82,7 @@ def test_tiny_grid_writes_table_plots_config_and_rerun_skips(tmp_path, spy):
     # an "interrupted" grid: one result missing → only that run is redone
     (tmp_path / "runs" / f"{specs[2].key}.json").unlink()
     g3 = P.run_grid(specs, tmp_path, jobs=1, progress=False)
-    assert (g3.executed, g3.reused) == (1, 2) and spy == [specs[2].key]
+    assert (g3.executed, g3.reused) == (1, 2) and [r.key for r in spy] == [specs[2].key]
 
 
 def test_parallel_grid_matches_in_process(tmp_path):
@@ -123,7 +115,9 @@ class _HalfWriter:
 def test_result_written_atomically(tmp_path, monkeypatch):
     specs = tiny_specs()[:2]
     real_fdopen = store.os.fdopen
-    monkeypatch.setattr(store.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k)))
+    monkeypatch.setattr(
+        store.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k))
+    )
     g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
     assert g.executed == 0 and len(g.failures) == 2
     assert "disk full" in next(iter(g.failures.values()))
@@ -151,12 +145,13 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 def test_spec_key_stable_and_sensitive():
     t = {"name": "T", "payload_mass": 1133.98, "d_m": [-0.78, 0.15], "T_m": 3.0}
     k = lambda man="T", env=ENV, sup="fixed_0.5", law="rw_de": S.resolve_spec(  # noqa: E731
-        sup, man, law, "W1", env)
+        sup, man, law, "W1", env
+    )
     a, b = k(), k()
     assert isinstance(a, S.RunSpec) and a == b
     assert a.key == b.key and len(a.key) == 20
-    assert k(man=t).key == a.key                     # T given as data = named T
-    assert k(man=dict(t, T_m=3.1)).key != a.key      # maneuver numbers enter the key
+    assert k(man=t).key == a.key  # T given as data = named T
+    assert k(man=dict(t, T_m=3.1)).key != a.key  # maneuver numbers enter the key
     assert k(env={"duration_factor": 1.0, "dt": 0.01}).key != a.key  # so do overrides
     assert k(sup="fixed_0.25").key != a.key
     # same group (→ same baseline) for every supervisor and law of a maneuver
@@ -187,10 +182,17 @@ def test_random_maneuvers_seeded_and_prefix_stable():
 
 def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
     import flexbase.supervisors.registry as R
+
     real = R.load_supervisor_config
-    monkeypatch.setattr(R, "load_supervisor_config", lambda name: (
-        {"type": "ppo", "path": str(tmp_path / "no_such_policy")} if name == "ppo_missing"
-        else real(name)))
+    monkeypatch.setattr(
+        R,
+        "load_supervisor_config",
+        lambda name: (
+            {"type": "ppo", "path": str(tmp_path / "no_such_policy")}
+            if name == "ppo_missing"
+            else real(name)
+        ),
+    )
     msgs = []
     specs, skipped = G.build_grid(["fixed_0.5", "ppo_missing"], ["T"], env=ENV, warn=msgs.append)
     assert list(skipped) == ["ppo_missing"]
@@ -199,24 +201,45 @@ def test_missing_ppo_policy_is_skipped_with_warning(tmp_path, monkeypatch):
 
 
 def test_study_reduced_set_normalised_by_baseline(tmp_path):
-    rows, g = study(tmp_path, jobs=1, maneuvers=("T",), laws=("rw_de", "gpm"),
-                    weightings=("W1",), gammas=(0.5, 1.0), env=ENV)
+    rows, g = study(
+        tmp_path,
+        jobs=1,
+        maneuvers=("T",),
+        laws=("rw_de", "gpm"),
+        weightings=("W1",),
+        gammas=(0.5, 1.0),
+        env=ENV,
+    )
     assert g.executed == 5
     assert [(r["law"], r["gamma"]) for r in rows] == [
-        ("baseline", 0.0), ("rw_de", 0.5), ("rw_de", 1.0), ("gpm", 0.5), ("gpm", 1.0)]
+        ("baseline", 0.0),
+        ("rw_de", 0.5),
+        ("rw_de", 1.0),
+        ("gpm", 0.5),
+        ("gpm", 1.0),
+    ]
     base = rows[0]
-    for k in ("e_norm", "CE_norm", "peak_speed_norm", "Ef_integral_norm", "Ef_peak_norm",
-              "Ef_final_norm"):
+    for k in (
+        "e_norm",
+        "CE_norm",
+        "peak_speed_norm",
+        "Ef_integral_norm",
+        "Ef_peak_norm",
+        "Ef_final_norm",
+    ):
         assert base[k] == pytest.approx(1.0), k
-    assert rows[1]["Ef_integral_norm"] == pytest.approx(rows[1]["Ef_integral"] / base["Ef_integral"])
+    assert rows[1]["Ef_integral_norm"] == pytest.approx(
+        rows[1]["Ef_integral"] / base["Ef_integral"]
+    )
     # γ = 1: every law reduces to u_SRM (thesis), so GPM and RW-DE coincide
     assert rows[2]["Ef_integral"] == pytest.approx(rows[4]["Ef_integral"], rel=1e-6)
     md = (tmp_path / "study.md").read_text()
     assert "γ=0.5" in md and "rw_de" in md
     assert (tmp_path / "study.csv").is_file()
     # the benchmark entry point: no out_dir → nothing reused, nothing left behind
-    rows2 = run_study(None, jobs=1, maneuvers=("T",), laws=("rw_de",), weightings=("W1",),
-                      gammas=(0.5,), env=ENV)
+    rows2 = run_study(
+        None, jobs=1, maneuvers=("T",), laws=("rw_de",), weightings=("W1",), gammas=(0.5,), env=ENV
+    )
     assert [r["Ef_integral"] for r in rows2] == [rows[0]["Ef_integral"], rows[1]["Ef_integral"]]
 
 
@@ -228,7 +251,9 @@ def _write(path, text):
 def test_evaluate_config_validation(tmp_path):
     cfg = load_evaluate_config()
     assert cfg.maneuvers == ("T", "Y") and cfg.laws == ("rw_de",) and cfg.weightings == ("W1",)
-    assert {"fixed_1e-5", "fixed_1e-2", "fixed_5e-2", "fuzzy_case1", "fuzzy_case4", "ppo"} <= set(cfg.supervisors)
+    assert {"fixed_1e-5", "fixed_1e-2", "fixed_5e-2", "fuzzy_case1", "fuzzy_case4", "ppo"} <= set(
+        cfg.supervisors
+    )
     with pytest.raises(ConfigError, match=r"unknown key\(s\) \['supervisor'\].*allowed keys"):
         validate({"supervisor": ["fixed_0.5"]})
     with pytest.raises(ConfigError, match="laws"):
@@ -254,8 +279,18 @@ def test_evaluate_config_validation(tmp_path):
 def test_cli_evaluate_end_to_end(tmp_path, capsys):
     out = tmp_path / "out"
     cfg = tmp_path / "eval.yaml"
-    cfg.write_text(yaml.safe_dump({"supervisors": ["fixed_0.5"], "maneuvers": ["T"], "env": ENV,
-                                   "out": str(out), "jobs": 1, "progress": False}))
+    cfg.write_text(
+        yaml.safe_dump(
+            {
+                "supervisors": ["fixed_0.5"],
+                "maneuvers": ["T"],
+                "env": ENV,
+                "out": str(out),
+                "jobs": 1,
+                "progress": False,
+            }
+        )
+    )
     assert main(["evaluate", "--config", str(cfg)]) == 0
     text = capsys.readouterr().out
     assert "fixed_0.5" in text and "Ef_integral_norm" in text and str(out / "plots") in text
@@ -289,23 +324,35 @@ def test_goal_check_over_harness_rows(tmp_path):
     assert [o["maneuver"] for o in grp["rows"]] == ["T", "random_01", "random_02"]
     for o in grp["rows"]:
         mine = [r for r in rows if r["maneuver"] == o["maneuver"]]
-        q = {r["supervisor"]: r["Ef_integral"] for r in mine
-             if not r["unstable"] and r["peak_speed"] < 135.0 and r["supervisor"] != "fixed_0.5"}
+        q = {
+            r["supervisor"]: r["Ef_integral"]
+            for r in mine
+            if not r["unstable"] and r["peak_speed"] < 135.0 and r["supervisor"] != "fixed_0.5"
+        }
         fixed_q = {k: v for k, v in q.items() if k.startswith("fixed")}
         assert o["best"]["fixed"][1] == (min(fixed_q, key=fixed_q.get) if fixed_q else None)
         assert o["best"]["fuzzy"][1] == ("fuzzy_case1" if "fuzzy_case1" in q else None)
         cand = next(r for r in mine if r["supervisor"] == "fixed_0.5")
-        assert o["win"] == (not cand["unstable"] and cand["peak_speed"] < 135.0
-                            and cand["Ef_integral"] < min(q.values(), default=float("inf")))
+        assert o["win"] == (
+            not cand["unstable"]
+            and cand["peak_speed"] < 135.0
+            and cand["Ef_integral"] < min(q.values(), default=float("inf"))
+        )
     # γ = 1e-5 goes unstable on T (README), so it never qualifies there
     t = grp["rows"][0]
-    assert next(r for r in rows if r["maneuver"] == "T" and r["supervisor"] == "fixed_1e-5")["unstable"]
+    assert next(r for r in rows if r["maneuver"] == "T" and r["supervisor"] == "fixed_1e-5")[
+        "unstable"
+    ]
     assert t["best"]["fixed"][1] != "fixed_1e-5"
     rnd = grp["random"]
     assert rnd["n"] == 2 and rnd["wins"] == sum(o["win"] for o in grp["rows"][1:])
     assert "fixed_1e-5" not in rnd["sums"] or all(
-        not r["unstable"] for r in rows if r["supervisor"] == "fixed_1e-5" and r["maneuver"] != "T")
-    assert "Goal check of 'fixed_0.5'" in rep["markdown"] and "Random set (2 maneuvers)" in rep["markdown"]
+        not r["unstable"] for r in rows if r["supervisor"] == "fixed_1e-5" and r["maneuver"] != "T"
+    )
+    assert (
+        "Goal check of 'fixed_0.5'" in rep["markdown"]
+        and "Random set (2 maneuvers)" in rep["markdown"]
+    )
     with pytest.raises(ValueError, match="not among the results"):
         goal_check(g.ok, "ppo")
 
@@ -316,12 +363,16 @@ def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     from flexbase.evaluate.report import metric_rows
 
     spec = tmp_path / "oracle_small.yaml"
-    spec.write_text(f"type: oracle\nsegments: 3\nbudget: 16\npopsize: 8\n"
-                    f"cache_dir: {tmp_path / 'cache'}\n")
+    spec.write_text(
+        f"type: oracle\nsegments: 3\nbudget: 16\npopsize: 8\ncache_dir: {tmp_path / 'cache'}\n"
+    )
     specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0", str(spec)], ["T", "random:1"], env=ENV)
     g = P.run_grid(specs, tmp_path / "runs", jobs=1, progress=False)
-    rows = {r["supervisor"]: r for r in metric_rows(g.ok)
-            if r["law"] != "baseline" and r["maneuver"] == "T"}
+    rows = {
+        r["supervisor"]: r
+        for r in metric_rows(g.ok)
+        if r["law"] != "baseline" and r["maneuver"] == "T"
+    }
     (grp,) = goal_check(g.ok, "fixed_0.5")["groups"]
     o = grp["rows"][0]
     assert o["maneuver"] == "T" and grp["random"]["best_other_sum"][0] == "fixed_1.0"
@@ -330,7 +381,8 @@ def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     assert orc["Ef_integral"] <= best["Ef_integral"]  # seeded with the fixed grid's best
     assert o["oracle"] == orc["Ef_integral"]
     want = (best["Ef_integral"] - rows["fixed_0.5"]["Ef_integral"]) / (
-        best["Ef_integral"] - orc["Ef_integral"])
+        best["Ef_integral"] - orc["Ef_integral"]
+    )
     assert o["oracle_share"] == pytest.approx(want)
     shares = [r["oracle_share"] for r in grp["rows"] if r["oracle_share"] == r["oracle_share"]]
     assert grp["all"]["mean_oracle_share"] == pytest.approx(sum(shares) / len(shares))

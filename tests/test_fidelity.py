@@ -15,21 +15,23 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import scipy.linalg
+from conftest import PAYLOAD_T, IndependentChain, env_config, random_states
+from test_laws import kernel_law
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0)
-from conftest import PAYLOAD_T, IndependentChain, env_config, random_states
-from flexbase_env import laws, observation as O, simulator
+from flexbase_env import laws, simulator
+from flexbase_env import observation as O
 from flexbase_env.config import ConfigError, load_model_config
 from flexbase_env.dynamics import integrate
 from flexbase_env.maneuver import named_maneuver
 from flexbase_env.model import FlexBaseModel
 from flexbase_env.params import P_WM
-from test_laws import kernel_law
 
 
 def _prm(model, law="rw_de", weighting="W1", **env_kw):
-    return simulator.episode_params(model, named_maneuver("T"), env_config(law=law, weighting=weighting,
-                                                                            **env_kw))
+    return simulator.episode_params(
+        model, named_maneuver("T"), env_config(law=law, weighting=weighting, **env_kw)
+    )
 
 
 def _modes(model, kind):
@@ -66,7 +68,9 @@ def test_modal_b_pinv_is_least_squares_in_modal_coordinates(model_T, kind, law):
         # and the joint metric is the Euclidean least squares in the joint torques
         out_j = kernel_law(model_T, _prm(model_T, law), q, qd, xdd, gamma, law, "W1")
         u_lj = np.linalg.lstsq(out_j["B"][:, None], F, rcond=None)[0][0]
-        assert out_j["u"] - out_j["u_gpm"] == pytest.approx(-(1 - gamma) * u_lj, rel=1e-10, abs=1e-12)
+        assert out_j["u"] - out_j["u_gpm"] == pytest.approx(
+            -(1 - gamma) * u_lj, rel=1e-10, abs=1e-12
+        )
         # the two metrics do differ here (the test could fail)
         assert abs(u_ls - u_lj) > 1e-6 * abs(u_lj)
 
@@ -74,9 +78,9 @@ def test_modal_b_pinv_is_least_squares_in_modal_coordinates(model_T, kind, law):
 def test_modal_b_pinv_hand_derived_case(model_T):
     """M = diag(1, 4): B⁺ = (B0, B1/4) / (B0² + B1²/4), against the Euclidean (B0, B1)/(B0² + B1²)."""
     prm = _prm(model_T, "rpa_de", wrench_metric="modal")
-    prm[P_WM:P_WM + 4] = [1.0, 0.0, 0.0, 0.25]  # M⁻¹ of M = diag(1, 4)
+    prm[P_WM : P_WM + 4] = [1.0, 0.0, 0.0, 0.25]  # M⁻¹ of M = diag(1, 4)
     rng = np.random.default_rng(4)
-    (q, qd), = random_states(model_T, rng, 1)
+    ((q, qd),) = random_states(model_T, rng, 1)
     xdd = np.array([0.3, -0.2])
     out = kernel_law(model_T, prm, q, qd, xdd, 0.0, "rpa_de", "W1")
     B0, B1 = out["B"]
@@ -131,8 +135,11 @@ def test_structure_mass_matrix_is_the_base_without_the_robot():
     ref.I[2:] = 0.0
     M = ref.mass_matrix(mdl.reference_configuration)[:2, :2]
     np.testing.assert_allclose(mdl.modal_mass_matrix("structure"), M, rtol=1e-12)
-    np.testing.assert_allclose(mdl.modal_mass_matrix("coupled"),
-                               mdl.mass_matrix(mdl.reference_configuration)[:2, :2], rtol=0)
+    np.testing.assert_allclose(
+        mdl.modal_mass_matrix("coupled"),
+        mdl.mass_matrix(mdl.reference_configuration)[:2, :2],
+        rtol=0,
+    )
     with pytest.raises(ConfigError, match="modal_mass"):
         mdl.modal_mass_matrix("robot")
 
@@ -162,7 +169,7 @@ def test_one_control_period_per_step_is_law_then_held_integration():
     a = gym.make("FlexBase-v0", maneuver="T", law="mm1", weighting="W3")
     b = gym.make("FlexBase-v0", maneuver="T", law="mm1", weighting="W3", control_dt=0.01)
     ra, rb = _episode(a, 0.05, 50), _episode(b, 0.05, 50)
-    for (oa, ia), (ob, ib) in zip(ra, rb):
+    for (oa, ia), (ob, ib) in zip(ra, rb, strict=True):
         assert np.array_equal(oa, ob) and np.array_equal(ia["q"], ib["q"])
         assert np.array_equal(ia["qd"], ib["qd"]) and ia["tau_sq"] == ib["tau_sq"]
     env = a.unwrapped
@@ -173,9 +180,19 @@ def test_one_control_period_per_step_is_law_then_held_integration():
         xdd = np.empty(2)
         simulator.command(prm, k * 0.01, xdd)
         out = np.zeros(laws.N_LAW_OUT)
-        laws.redundancy_law(prm, q, qd, env.model.mass_matrix(q), env.model.bias_forces(q, qd), xdd,
-                            0.05, laws.MM1, laws.W3, out)
-        integrate(prm, x, out[laws.L_THDD:laws.L_THDD + 3].copy(), 0.01, 4)
+        laws.redundancy_law(
+            prm,
+            q,
+            qd,
+            env.model.mass_matrix(q),
+            env.model.bias_forces(q, qd),
+            xdd,
+            0.05,
+            laws.MM1,
+            laws.W3,
+            out,
+        )
+        integrate(prm, x, out[laws.L_THDD : laws.L_THDD + 3].copy(), 0.01, 4)
         assert np.array_equal(x[:5], info["q"]) and np.array_equal(x[5:], info["qd"])
 
 
@@ -185,8 +202,9 @@ def test_env_step_equals_n_control_steps(law, weighting):
     the same γ (state, observation, end-of-step readings; τᵀτ averaged, peak |θ̇| maximised).
     The observed E_f ratio is excluded: its baseline mean is sampled at each env's own dt."""
     n = 5
-    coarse = gym.make("FlexBase-v0", maneuver="Y", law=law, weighting=weighting, dt=0.01,
-                      control_dt=0.002)
+    coarse = gym.make(
+        "FlexBase-v0", maneuver="Y", law=law, weighting=weighting, dt=0.01, control_dt=0.002
+    )
     fine = gym.make("FlexBase-v0", maneuver="Y", law=law, weighting=weighting, dt=0.002)
     assert coarse.unwrapped.n_steps * n == fine.unwrapped.n_steps
     coarse.reset()
@@ -252,8 +270,9 @@ def test_payload_inertia_matches_kinetic_energy_hessian():
     # hand-derived: the payload adds ½ I_p (Σ q̇)², i.e. I_p in every entry of M
     m0 = FlexBaseModel(cfg, PAYLOAD_T)
     q0 = mdl.reference_configuration
-    np.testing.assert_allclose(mdl.mass_matrix(q0) - m0.mass_matrix(q0), Ip * np.ones((5, 5)),
-                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(
+        mdl.mass_matrix(q0) - m0.mass_matrix(q0), Ip * np.ones((5, 5)), rtol=1e-12, atol=1e-9
+    )
 
 
 def test_payload_inertia_enters_the_env_through_the_maneuver():
@@ -264,6 +283,8 @@ def test_payload_inertia_enters_the_env_through_the_maneuver():
     assert a.unwrapped.model.payload_inertia == PAYLOAD_T / 6.0
     assert not np.allclose(ra[-1][1]["tau"], rb[-1][1]["tau"], rtol=1e-3)
     with pytest.raises(ConfigError, match="payload_inertia"):
-        gym.make("FlexBase-v0", maneuver={"payload_mass": 1.0, "d_m": [0.1, 0.0], "payload_inertia": -1})
+        gym.make(
+            "FlexBase-v0", maneuver={"payload_mass": 1.0, "d_m": [0.1, 0.0], "payload_inertia": -1}
+        )
     with pytest.raises(ConfigError, match="payload_inertia"):
         FlexBaseModel(None, 1.0, payload_inertia=float("nan"))

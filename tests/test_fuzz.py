@@ -35,9 +35,22 @@ X0_REL = FlexBaseModel().ee_position_relative(FlexBaseModel().theta_initial)
 R_OUT = robot_reach(FlexBaseModel().lengths[2:])[1]
 DT_RANGE = (1e-4, 0.05)  # EnvConfig.dt
 REASONS = {"", "joint_speed_limit", "singular_jacobian", "non_finite"}
-NUMERIC_INFO = ("t", "gamma", "u", "theta_dd_cmd", "q", "qd", "tau", "base_energy",
-                "tracking_error", "B_norm", "sigma_min_J", "reward_energy", "reward_speed",
-                "reward_termination")
+NUMERIC_INFO = (
+    "t",
+    "gamma",
+    "u",
+    "theta_dd_cmd",
+    "q",
+    "qd",
+    "tau",
+    "base_energy",
+    "tracking_error",
+    "B_norm",
+    "sigma_min_J",
+    "reward_energy",
+    "reward_speed",
+    "reward_termination",
+)
 
 gamma_values = st.one_of(
     st.sampled_from([0.0, 1.0, 1e-5, 1e-12, 5e-324, 1.0 - 1e-12, -0.3, 1.7, -1e300, 1e300]),
@@ -54,29 +67,53 @@ def maneuvers(draw):
     assume(path_reachable(X0_REL, np.array(d_m), band=(0.05, R_OUT - 0.01)))
     return {
         "name": "fuzz",
-        "payload_mass": draw(st.one_of(st.sampled_from([0.0, PAYLOAD_MAX]),
-                                       st.floats(0.0, 2000.0), st.floats(0.0, PAYLOAD_MAX))),
+        "payload_mass": draw(
+            st.one_of(
+                st.sampled_from([0.0, PAYLOAD_MAX]),
+                st.floats(0.0, 2000.0),
+                st.floats(0.0, PAYLOAD_MAX),
+            )
+        ),
         "d_m": d_m,
         "T_m": draw(st.one_of(st.just(T_M_MIN), st.floats(T_M_MIN, 5.0))),
     }
 
 
-@settings(max_examples=40, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(maneuver=maneuvers(), law=st.sampled_from(LAWS), weighting=st.sampled_from(WEIGHTINGS),
-       gammas=st.lists(gamma_values, min_size=1, max_size=40),
-       hold=st.integers(1, 20), hard_limit=st.sampled_from([360.0, 720.0, 1e5]),
-       dt=st.one_of(st.sampled_from([0.01, *DT_RANGE]), st.floats(*DT_RANGE),
-                    st.integers(1, 50).map(lambda n: n * 1e-3)),
-       v0=st.booleans())
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+@given(
+    maneuver=maneuvers(),
+    law=st.sampled_from(LAWS),
+    weighting=st.sampled_from(WEIGHTINGS),
+    gammas=st.lists(gamma_values, min_size=1, max_size=40),
+    hold=st.integers(1, 20),
+    hard_limit=st.sampled_from([360.0, 720.0, 1e5]),
+    dt=st.one_of(
+        st.sampled_from([0.01, *DT_RANGE]),
+        st.floats(*DT_RANGE),
+        st.integers(1, 50).map(lambda n: n * 1e-3),
+    ),
+    v0=st.booleans(),
+)
 def test_no_nan_or_inf_ever(maneuver, law, weighting, gammas, hold, hard_limit, dt, v0):
     assume(maneuver["T_m"] / dt >= MIN_MANEUVER_STEPS)
     # FlexBase-v1's control_dt = 1 ms where dt is a multiple of it, else the law sampled at dt
     n = dt / 1e-3
     ctrl = {} if n >= 1 and abs(n - round(n)) <= 1e-9 * n else {"control_dt": None}
-    env = FlexBaseEnv(maneuver=maneuver, law=law, weighting=weighting, duration_factor=1.0,
-                      hard_speed_limit_deg_s=hard_limit, dt=dt,
-                      defaults=V0_ENV_SETTINGS if v0 else None, **ctrl)
+    env = FlexBaseEnv(
+        maneuver=maneuver,
+        law=law,
+        weighting=weighting,
+        duration_factor=1.0,
+        hard_speed_limit_deg_s=hard_limit,
+        dt=dt,
+        defaults=V0_ENV_SETTINGS if v0 else None,
+        **ctrl,
+    )
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and np.all(np.isfinite(obs))
     assert np.isfinite(info["baseline_mean_energy"]) and info["baseline_mean_energy"] > 0
@@ -98,20 +135,31 @@ def test_no_nan_or_inf_ever(maneuver, law, weighting, gammas, hold, hard_limit, 
             break
 
 
-bad_number = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
-                       st.sampled_from([-1.0, 0.0, -0.0, 1e-300, 1e300, 2.0 * PAYLOAD_MAX]))
+bad_number = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([-1.0, 0.0, -0.0, 1e-300, 1e300, 2.0 * PAYLOAD_MAX]),
+)
 
 
 @st.composite
 def any_maneuver(draw):
     """A maneuver mapping: each field plausible or hostile, each key possibly missing."""
-    pose = draw(st.one_of(st.none(), st.none(), st.lists(st.one_of(st.sampled_from([0.0, 30.0, 75.0, 180.0]),
-                                                        st.floats(-400.0, 400.0)),
-                                              min_size=3, max_size=3)))
+    pose = draw(
+        st.one_of(
+            st.none(),
+            st.none(),
+            st.lists(
+                st.one_of(st.sampled_from([0.0, 30.0, 75.0, 180.0]), st.floats(-400.0, 400.0)),
+                min_size=3,
+                max_size=3,
+            ),
+        )
+    )
     m = {
         "payload_mass": draw(st.one_of(st.floats(0.0, PAYLOAD_MAX), bad_number)),
-        "d_m": draw(st.lists(st.one_of(st.floats(-0.8, 0.8), st.floats(-4.5, 4.5)),
-                             min_size=2, max_size=2)),
+        "d_m": draw(
+            st.lists(st.one_of(st.floats(-0.8, 0.8), st.floats(-4.5, 4.5)), min_size=2, max_size=2)
+        ),
         "T_m": draw(st.one_of(st.floats(0.0, 6.0), bad_number)),
     }
     if pose is not None:
@@ -121,8 +169,9 @@ def any_maneuver(draw):
     return m
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(maneuver=any_maneuver(), law=st.sampled_from(LAWS), gamma=st.floats(0.0, 1.0))
 def test_any_maneuver_mapping_is_rejected_or_runs_finite(maneuver, law, gamma):
     try:

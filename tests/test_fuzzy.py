@@ -6,15 +6,17 @@ import math
 
 import numpy as np
 import pytest
+from flexbase.supervisors import CASES, MU_MAX, FuzzySupervisor, membership
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexbase_env.observation import OBS_DIM, PD, THETAD
-from flexbase.supervisors import CASES, MU_MAX, FuzzySupervisor, membership
 
 
 def mu_by_hand(r: float, b: float, d: float) -> float:
-    return (math.exp(b**2 / (1 - r) ** 2) - math.exp(b**2)) / (math.exp(b**2 / (1 - d) ** 2) - math.exp(b**2))
+    return (math.exp(b**2 / (1 - r) ** 2) - math.exp(b**2)) / (
+        math.exp(b**2 / (1 - d) ** 2) - math.exp(b**2)
+    )
 
 
 def obs_with(thetad=(0.0, 0.0, 0.0), pd=(0.0, 0.0)) -> np.ndarray:
@@ -79,8 +81,17 @@ def test_larger_truth_factor_delays_importance():
     assert np.all(membership(r, *CASES["case2"]) > membership(r, *CASES["case3"]))
 
 
-@pytest.mark.parametrize("b,d,field", [(0.0, 0.5, "b"), (-1, 0.5, "b"), (math.nan, 0.5, "b"),
-                                       (0.1, 0.0, "d"), (0.1, 1.0, "d"), (0.1, math.inf, "d")])
+@pytest.mark.parametrize(
+    "b,d,field",
+    [
+        (0.0, 0.5, "b"),
+        (-1, 0.5, "b"),
+        (math.nan, 0.5, "b"),
+        (0.1, 0.0, "d"),
+        (0.1, 1.0, "d"),
+        (0.1, math.inf, "d"),
+    ],
+)
 def test_membership_bad_parameters(b, d, field):
     with pytest.raises(ValueError, match=rf"^{field} "):
         membership(0.5, b, d)
@@ -98,7 +109,8 @@ def test_gamma_hand_computed_case1_135():
     # largest |θ̇| is joint 2 (negative sign must not matter)
     r = 2.0 / xstar
     mu1 = (math.exp(0.15**2 / (1 - r) ** 2) - math.exp(0.15**2)) / (
-        math.exp(0.15**2 / (1 - 0.75) ** 2) - math.exp(0.15**2))
+        math.exp(0.15**2 / (1 - 0.75) ** 2) - math.exp(0.15**2)
+    )
     expected = mu1 / (mu1 + 1.0)
     g, _ = sup.predict(obs_with((1.0, -2.0, 0.5), (0.01, 0.0)))
     assert g.shape == (1,) and g.dtype == np.float32
@@ -116,11 +128,13 @@ def test_gamma_hand_computed_case4_45_batch():
     r_b = 0.7 / xstar
     mu_a = (math.exp(b**2 / (1 - r_a) ** 2) - math.exp(b**2)) / mu_d
     mu_b = (math.exp(b**2 / (1 - r_b) ** 2) - math.exp(b**2)) / mu_d
-    obs = np.stack([
-        obs_with((0.0, 0.3, -0.1), (0.0, -1e-3)),   # R1 from joint 2
-        obs_with((0.2, 0.1, -0.7), (0.5, 0.5)),     # R1 from joint 3
-        obs_with((0.0, 0.3, 0.0), (0.0, 0.0)),      # base at rest → γ = 1
-    ])
+    obs = np.stack(
+        [
+            obs_with((0.0, 0.3, -0.1), (0.0, -1e-3)),  # R1 from joint 2
+            obs_with((0.2, 0.1, -0.7), (0.5, 0.5)),  # R1 from joint 3
+            obs_with((0.0, 0.3, 0.0), (0.0, 0.0)),  # base at rest → γ = 1
+        ]
+    )
     g, _ = sup.predict(obs)
     assert g.shape == (3, 1)
     np.testing.assert_allclose(g[:, 0], [mu_a / (mu_a + 1), mu_b / (mu_b + 1), 1.0], rtol=1e-6)
@@ -164,17 +178,26 @@ def test_from_case_parameters_and_default_limit():
     for case, (b, d) in CASES.items():
         sup = FuzzySupervisor.from_case(case)
         assert (sup.b, sup.d, sup.speed_limit_deg_s, sup.case) == (b, d, 135.0, case)
-    assert CASES == {"case1": (0.15, 0.75), "case2": (0.15, 0.80), "case3": (0.15, 0.85), "case4": (0.20, 0.85)}
+    assert CASES == {
+        "case1": (0.15, 0.75),
+        "case2": (0.15, 0.80),
+        "case3": (0.15, 0.85),
+        "case4": (0.20, 0.85),
+    }
     with pytest.raises(ValueError, match="case"):
         FuzzySupervisor.from_case("case5")
 
 
-@pytest.mark.parametrize("kwargs,field", [
-    ({"b": 0.0, "d": 0.5}, "b"), ({"b": 0.1, "d": 1.2}, "d"),
-    ({"b": 0.1, "d": 0.5, "speed_limit_deg_s": 0}, "speed_limit_deg_s"),
-    ({"b": 0.1, "d": 0.5, "speed_limit_deg_s": math.inf}, "speed_limit_deg_s"),
-    ({"b": 0.1, "d": 0.5, "idle_gamma": 1.5}, "idle_gamma"),
-])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        ({"b": 0.0, "d": 0.5}, "b"),
+        ({"b": 0.1, "d": 1.2}, "d"),
+        ({"b": 0.1, "d": 0.5, "speed_limit_deg_s": 0}, "speed_limit_deg_s"),
+        ({"b": 0.1, "d": 0.5, "speed_limit_deg_s": math.inf}, "speed_limit_deg_s"),
+        ({"b": 0.1, "d": 0.5, "idle_gamma": 1.5}, "idle_gamma"),
+    ],
+)
 def test_fuzzy_parameter_validation(kwargs, field):
     with pytest.raises(ValueError, match=field):
         FuzzySupervisor(**kwargs)
@@ -184,8 +207,10 @@ finite_or_not = st.floats(allow_nan=True, allow_infinity=True, width=32)
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.lists(finite_or_not, min_size=OBS_DIM, max_size=OBS_DIM), min_size=1, max_size=5),
-       st.sampled_from(sorted(CASES)))
+@given(
+    st.lists(st.lists(finite_or_not, min_size=OBS_DIM, max_size=OBS_DIM), min_size=1, max_size=5),
+    st.sampled_from(sorted(CASES)),
+)
 def test_gamma_always_finite_in_unit_interval(rows, case):
     sup = FuzzySupervisor.from_case(case)
     with np.errstate(all="raise"):

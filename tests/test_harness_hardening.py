@@ -16,35 +16,14 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from flexbase.evaluate import grid as G
 from flexbase.evaluate import pool as P
-from flexbase.evaluate import run as R
 from flexbase.evaluate.cli import main
 from flexbase.evaluate.report import write_report
 from flexbase.evaluate.store import result_path
 
 ENV = {"duration_factor": 1.0, "dt": 0.02}
 REPO = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture
-def spy(monkeypatch):
-    """The supervisors of the runs actually simulated (one by one or in a batch)."""
-    calls = []
-    real, real_batch = R.execute, R.execute_batch
-
-    def counting(spec, runs_dir):
-        calls.append(spec.supervisor)
-        return real(spec, runs_dir)
-
-    def counting_batch(specs, runs_dir):
-        calls.extend(s.supervisor for s in specs)
-        return real_batch(specs, runs_dir)
-
-    monkeypatch.setattr(R, "execute", counting)
-    monkeypatch.setattr(R, "execute_batch", counting_batch)
-    return calls
 
 
 # ---------------------------------------------------------------------------- cache validation
@@ -56,7 +35,7 @@ def test_cached_json_with_another_spec_or_version_is_recomputed(tmp_path, spy):
     b.write_bytes(a.read_bytes())  # one supervisor's file copied over the other's
     spy.clear()
     g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
-    assert spy == ["fixed_1.0"] and g.executed == 1 and g.reused == 2
+    assert [r.supervisor for r in spy] == ["fixed_1.0"] and g.executed == 1 and g.reused == 2
     assert [r["spec"]["supervisor"] for r in g.results] == ["baseline", "fixed_0.5", "fixed_1.0"]
     # a hollow file, and one from another result version
     b.write_text(json.dumps({"metrics": {}, "spec": {}}))
@@ -65,7 +44,7 @@ def test_cached_json_with_another_spec_or_version_is_recomputed(tmp_path, spy):
     a.write_text(json.dumps(data))
     spy.clear()
     g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
-    assert sorted(spy) == ["fixed_0.5", "fixed_1.0"]
+    assert sorted(r.supervisor for r in spy) == ["fixed_0.5", "fixed_1.0"]
     write_report(g.ok, tmp_path, {}, plots=False)  # no KeyError
 
 
@@ -94,14 +73,16 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc (Linux)")
 def test_workers_exit_when_the_parent_is_killed(tmp_path):
     script = tmp_path / "parent.py"
-    script.write_text(textwrap.dedent(f"""
+    script.write_text(
+        textwrap.dedent(f"""
         from flexbase.evaluate import grid as G, pool as P
         if __name__ == "__main__":  # spawned workers re-import this file
             specs, _ = G.build_grid(["fixed_0.5", "fixed_1.0"], ["T", "Y", "random:10"],
                                     ["rw_de", "mm1"], ["W1", "W2"], {{"duration_factor": 2.0}})
             while True:  # the workers are busy when the parent is killed
-                P.run_grid(specs, {str(tmp_path / 'out')!r}, jobs=2, progress=False, rerun=True)
-    """))
+                P.run_grid(specs, {str(tmp_path / "out")!r}, jobs=2, progress=False, rerun=True)
+    """)
+    )
     parent = subprocess.Popen([sys.executable, str(script)], cwd=REPO)
     try:
         deadline = time.monotonic() + 90
@@ -127,15 +108,39 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
 # ---------------------------------------------------------------------------- output folder
 def _cfg(tmp_path, out, **kw):
     cfg = tmp_path / "eval.yaml"
-    cfg.write_text(yaml.safe_dump({"supervisors": ["fixed_0.5"], "env": ENV, "out": str(out),
-                                   "jobs": 1, "progress": False, **kw}))
+    cfg.write_text(
+        yaml.safe_dump(
+            {
+                "supervisors": ["fixed_0.5"],
+                "env": ENV,
+                "out": str(out),
+                "jobs": 1,
+                "progress": False,
+                **kw,
+            }
+        )
+    )
     return str(cfg)
 
 
 def test_reused_out_shows_only_this_runs_products(tmp_path):
     out = tmp_path / "out"
-    assert main(["evaluate", "--config", _cfg(tmp_path, out), "--maneuvers", "T", "Y", "random:1",
-                 "--goal", "fixed_0.5"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--config",
+                _cfg(tmp_path, out),
+                "--maneuvers",
+                "T",
+                "Y",
+                "random:1",
+                "--goal",
+                "fixed_0.5",
+            ]
+        )
+        == 0
+    )
     assert (out / "plots" / "Y_rw_de_W1.png").is_file() and (out / "random_aggregate.md").is_file()
     n_runs = len(list((out / "runs").glob("*.json")))
     assert main(["evaluate", "--config", _cfg(tmp_path, out), "--maneuvers", "T"]) == 0
@@ -143,8 +148,9 @@ def test_reused_out_shows_only_this_runs_products(tmp_path):
     for stale in ("random_aggregate.md", "random_aggregate.csv", "goal.md"):
         assert not (out / stale).exists(), stale
     assert len(list((out / "runs").glob("*.json"))) == n_runs  # runs stay cached
-    assert main(["evaluate", "--config", _cfg(tmp_path, out), "--maneuvers", "T",
-                 "--no-plots"]) == 0
+    assert (
+        main(["evaluate", "--config", _cfg(tmp_path, out), "--maneuvers", "T", "--no-plots"]) == 0
+    )
     assert not (out / "plots").exists() or not any((out / "plots").iterdir())
 
 
@@ -174,8 +180,21 @@ def test_read_only_out_is_refused_before_any_run(tmp_path, spy):
 @pytest.mark.parametrize("bad", ["fixed_5", "fixed_-0.1", "fixed_nan", "fixed_inf", "fixed_x"])
 def test_bad_fixed_supervisor_names_are_refused_before_any_run(tmp_path, spy, capsys, bad):
     out = tmp_path / "out"
-    assert main(["evaluate", "--config", _cfg(tmp_path, out), "--maneuvers", "T",
-                 "--supervisors", "fixed_0.5", bad]) == 2
+    assert (
+        main(
+            [
+                "evaluate",
+                "--config",
+                _cfg(tmp_path, out),
+                "--maneuvers",
+                "T",
+                "--supervisors",
+                "fixed_0.5",
+                bad,
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert bad in err and spy == [] and not (out / "runs").exists()
 
@@ -187,6 +206,19 @@ def test_random_n_shows_progress_while_resolving(tmp_path, capsys):
     mans = resolve_maneuvers(["T", "random:30"], progress=seen.append)
     assert len(mans) == 31 and seen and seen[-1] == 30
     out = tmp_path / "out"
-    assert main(["evaluate", "--config", _cfg(tmp_path, out, progress=True), "--maneuvers",
-                 "random:2", "--laws", "rw_de", "--no-plots"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--config",
+                _cfg(tmp_path, out, progress=True),
+                "--maneuvers",
+                "random:2",
+                "--laws",
+                "rw_de",
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
     assert "maneuvers" in capsys.readouterr().err  # the resolving progress bar

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import env_config
 from scipy.integrate import solve_ivp
 
-from conftest import env_config
 from flexbase_env import dynamics as dyn
 from flexbase_env import simulator
 from flexbase_env.maneuver import named_maneuver
@@ -48,10 +48,12 @@ def maneuver_states(model_T):
     out = []
     for k in range(max(SAMPLE_STEPS) + 1):
         x_before = x.copy()
-        st = simulator.step(prm, x, k, 0.5, np.deg2rad(env.hard_speed_limit_deg_s), env.sigma_min_tol, diag)
+        st = simulator.step(
+            prm, x, k, 0.5, np.deg2rad(env.hard_speed_limit_deg_s), env.sigma_min_tol, diag
+        )
         assert st == simulator.OK
         if k in SAMPLE_STEPS:
-            out.append((x_before, diag[D_THDD:D_THDD + 3].copy(), x.copy()))
+            out.append((x_before, diag[D_THDD : D_THDD + 3].copy(), x.copy()))
     return prm, env, out
 
 
@@ -105,8 +107,10 @@ def test_rk4_fourth_order_convergence(model_T, maneuver_states):
             dyn.integrate(prm, x, thdd, env.dt, n)
             errs[i, j] = _err(x, xr, x0)
     worst = errs.max(axis=0)
-    print("\nworst one-period relative error per substeps:",
-          ", ".join(f"{n}: {e:.3e}" for n, e in zip(subs, worst)))
+    print(
+        "\nworst one-period relative error per substeps:",
+        ", ".join(f"{n}: {e:.3e}" for n, e in zip(subs, worst, strict=True)),
+    )
     ratios = errs[:, :-1] / errs[:, 1:]
     print("error ratios per halving (rows = states):\n", np.array2string(ratios, precision=2))
     # DOP853 at rtol 1e-12 is good to ~1e-11 of the increment: only ratios whose finer error

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import PAYLOAD_T, env_config, random_states
+
 from flexbase_env import laws, simulator
-from flexbase_env.config import LAWS, REDUNDANCY_LAWS as ACTIVE, WEIGHTINGS, ManeuverConfig
+from flexbase_env.config import LAWS, WEIGHTINGS, ManeuverConfig
+from flexbase_env.config import REDUNDANCY_LAWS as ACTIVE
 from flexbase_env.maneuver import named_maneuver
 from flexbase_env.params import D_EF, N_DIAG
 
@@ -27,13 +28,29 @@ def _prm(model, law="gpm", weighting="W1", maneuver=None, **env_kw):
 def kernel_law(model, prm, q, qd, xdd, gamma, law, weighting):
     """laws.redundancy_law with inputs built from the model; returns a dict of its outputs."""
     out = np.zeros(laws.N_LAW_OUT)
-    laws.redundancy_law(prm, np.asarray(q, float), np.asarray(qd, float), model.mass_matrix(q),
-                        model.bias_forces(q, qd), np.asarray(xdd, float), float(gamma),
-                        laws.law_id(law), laws.weighting_id(weighting), out)
-    return dict(u=out[laws.L_U], thdd_p=out[laws.L_THDD_P:laws.L_THDD_P + 3].copy(),
-                thdd=out[laws.L_THDD:laws.L_THDD + 3].copy(), S=out[laws.L_S:laws.L_S + 3].copy(),
-                B=out[laws.L_B:laws.L_B + 2].copy(), bnorm=out[laws.L_BNORM],
-                smin=out[laws.L_SIGMA_MIN], smax=out[laws.L_SIGMA_MAX], u_gpm=out[laws.L_U_GPM])
+    laws.redundancy_law(
+        prm,
+        np.asarray(q, float),
+        np.asarray(qd, float),
+        model.mass_matrix(q),
+        model.bias_forces(q, qd),
+        np.asarray(xdd, float),
+        float(gamma),
+        laws.law_id(law),
+        laws.weighting_id(weighting),
+        out,
+    )
+    return dict(
+        u=out[laws.L_U],
+        thdd_p=out[laws.L_THDD_P : laws.L_THDD_P + 3].copy(),
+        thdd=out[laws.L_THDD : laws.L_THDD + 3].copy(),
+        S=out[laws.L_S : laws.L_S + 3].copy(),
+        B=out[laws.L_B : laws.L_B + 2].copy(),
+        bnorm=out[laws.L_BNORM],
+        smin=out[laws.L_SIGMA_MIN],
+        smax=out[laws.L_SIGMA_MAX],
+        u_gpm=out[laws.L_U_GPM],
+    )
 
 
 def _G_fd(model, q, pd, e=1e-5):
@@ -79,8 +96,12 @@ def numpy_law(model, ref, env, q, qd, xdd, gamma, law, weighting, sign=1.0):
     scale = gamma / env.dt / sws * (abs(B @ pd) + abs(S @ W @ thd)) + abs(t2)
     Bp = B / (B @ B)
     G = _G_fd(model, q, pd)
-    F = {"gpm": None, "mm1": Mpt @ thdd_p + h[:2] - G @ thd / 2, "rpa_de": Mpt @ thdd_p,
-         "rw_de": Mpt @ thdd_p + h[:2]}[law]
+    F = {
+        "gpm": None,
+        "mm1": Mpt @ thdd_p + h[:2] - G @ thd / 2,
+        "rpa_de": Mpt @ thdd_p,
+        "rw_de": Mpt @ thdd_p + h[:2],
+    }[law]
     if F is not None:
         u = u - (1 - gamma) * Bp @ F
         scale += (1 - gamma) * np.abs(Bp) @ (np.abs(Mpt @ thdd_p) + np.abs(h[:2]) + np.abs(G @ thd))
@@ -110,12 +131,20 @@ def test_jacobian_rate_nullspace_pinv_svd(model_T, indep_T):
         Jr = indep_T.robot_jacobian(th)
         np.testing.assert_allclose(J, Jr, rtol=0, atol=1e-13)  # complex step: exact
         # J̇ reference by central differences: error ~1e-11 (conftest)
-        np.testing.assert_allclose(model_T.robot_jacobian_rate(th, thd),
-                                   indep_T.robot_jacobian_rate(th, thd), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            model_T.robot_jacobian_rate(th, thd),
+            indep_T.robot_jacobian_rate(th, thd),
+            rtol=0,
+            atol=1e-9,
+        )
         # plain central difference of ee_relative (no complex step): truncation e²/6 ~ 2e-11
         e = 1e-5
-        Jfd = np.column_stack([(indep_T.ee_relative(th + e * d) - indep_T.ee_relative(th - e * d)) / (2 * e)
-                               for d in np.eye(3)])
+        Jfd = np.column_stack(
+            [
+                (indep_T.ee_relative(th + e * d) - indep_T.ee_relative(th - e * d)) / (2 * e)
+                for d in np.eye(3)
+            ]
+        )
         np.testing.assert_allclose(J, Jfd, rtol=0, atol=1e-9)
         S = model_T.null_space(th)
         assert np.linalg.norm(S) == pytest.approx(1.0, abs=1e-14)
@@ -124,9 +153,15 @@ def test_jacobian_rate_nullspace_pinv_svd(model_T, indep_T):
         np.testing.assert_allclose(abs(S @ Sr), 1.0, atol=1e-12)
         # continuity of the sign along a small motion
         assert model_T.null_space(th + 1e-3 * thd) @ S > 0.99
-        np.testing.assert_allclose(model_T.jacobian_pinv(th), np.linalg.pinv(Jr), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(model_T.jacobian_singular_values(th), np.linalg.svd(Jr, compute_uv=False),
-                                   rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(
+            model_T.jacobian_pinv(th), np.linalg.pinv(Jr), rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            model_T.jacobian_singular_values(th),
+            np.linalg.svd(Jr, compute_uv=False),
+            rtol=1e-12,
+            atol=1e-13,
+        )
 
 
 def test_pinv_near_singular_still_matches_numpy(model_T, indep_T):
@@ -137,7 +172,9 @@ def test_pinv_near_singular_still_matches_numpy(model_T, indep_T):
     assert s[1] < 1e-2
     # closed-form SVD through J Jᵀ loses ~ε σ_max²/σ_min² relative accuracy in σ_min²:
     # allow 1e-8 relative on J⁺ (entries ~1/σ_min)
-    np.testing.assert_allclose(model_T.jacobian_pinv(th), np.linalg.pinv(Jr), rtol=1e-8, atol=1e-8 / s[1])
+    np.testing.assert_allclose(
+        model_T.jacobian_pinv(th), np.linalg.pinv(Jr), rtol=1e-8, atol=1e-8 / s[1]
+    )
     np.testing.assert_allclose(model_T.jacobian_singular_values(th), s, rtol=1e-6)
 
 
@@ -153,7 +190,9 @@ def test_null_space_property(model_T, law, weighting):
             J = model_T.robot_jacobian(q[2:])
             Jdqd = model_T.robot_jacobian_rate(q[2:], qd[2:]) @ qd[2:]
             lhs = J @ r["thdd"]
-            scale = np.abs(xdd).max() + np.abs(Jdqd).max() + np.abs(J).max() * np.abs(r["thdd"]).max()
+            scale = (
+                np.abs(xdd).max() + np.abs(Jdqd).max() + np.abs(J).max() * np.abs(r["thdd"]).max()
+            )
             # rounding only: ~10 ε of the largest term
             np.testing.assert_allclose(lhs, xdd - Jdqd, rtol=0, atol=1e-13 * scale)
 
@@ -167,15 +206,19 @@ def test_kernel_matches_numpy_transcription(model_T, indep_T, law, weighting):
         for gamma in (0.0, 1e-3, 0.3, 1.0):
             r = kernel_law(model_T, prm, q, qd, xdd, gamma, law, weighting)
             sign = _aligned(np.linalg.svd(indep_T.robot_jacobian(q[2:]))[2][-1], r["S"])
-            u, S, thdd, scale = numpy_law(model_T, indep_T, env, q, qd, xdd, gamma, law, weighting, sign)
+            u, S, thdd, scale = numpy_law(
+                model_T, indep_T, env, q, qd, xdd, gamma, law, weighting, sign
+            )
             np.testing.assert_allclose(r["S"], S, atol=1e-12)
             # inputs carry FD errors ≲ 1e-10 relative (J̇, G); 1e-8 of the term scale
             assert abs(r["u"] - u) <= 1e-8 * scale + 1e-12, (r["u"], u, scale)
-            np.testing.assert_allclose(r["thdd"], thdd, rtol=0,
-                                       atol=1e-8 * (scale + np.abs(thdd).max()) + 1e-12)
+            np.testing.assert_allclose(
+                r["thdd"], thdd, rtol=0, atol=1e-8 * (scale + np.abs(thdd).max()) + 1e-12
+            )
             np.testing.assert_allclose(r["B"], model_T.mass_matrix(q)[:2, 2:] @ r["S"], rtol=1e-12)
-            assert r["smin"] == pytest.approx(np.linalg.svd(indep_T.robot_jacobian(q[2:]),
-                                                            compute_uv=False)[-1], rel=1e-10)
+            assert r["smin"] == pytest.approx(
+                np.linalg.svd(indep_T.robot_jacobian(q[2:]), compute_uv=False)[-1], rel=1e-10
+            )
 
 
 @pytest.mark.parametrize("weighting", WEIGHTINGS)
@@ -185,7 +228,9 @@ def test_sign_invariance_of_S_u(model_T, indep_T, law, weighting):
     prm, env = _prm(model_T, law, weighting)
     for q, qd, xdd in _states(model_T, 33, n=5):
         gamma = 0.2
-        up, Sp, thp, scale = numpy_law(model_T, indep_T, env, q, qd, xdd, gamma, law, weighting, +1.0)
+        up, Sp, thp, scale = numpy_law(
+            model_T, indep_T, env, q, qd, xdd, gamma, law, weighting, +1.0
+        )
         um, Sm, thm, _ = numpy_law(model_T, indep_T, env, q, qd, xdd, gamma, law, weighting, -1.0)
         assert um == pytest.approx(-up, rel=1e-12, abs=1e-14)
         np.testing.assert_allclose(Sp * up, Sm * um, rtol=1e-12, atol=1e-14)
@@ -229,8 +274,10 @@ def test_gpm_u_proportional_to_gamma_and_vanishes(model_T):
     prm, _ = _prm(model_T)
     for weighting in WEIGHTINGS:
         for q, qd, xdd in _states(model_T, 36):
-            u = {g: kernel_law(model_T, prm, q, qd, xdd, g, "gpm", weighting)["u"]
-                 for g in (0.0, 1e-8, 1e-4, 1e-2, 0.5)}
+            u = {
+                g: kernel_law(model_T, prm, q, qd, xdd, g, "gpm", weighting)["u"]
+                for g in (0.0, 1e-8, 1e-4, 1e-2, 0.5)
+            }
             assert u[0.0] == 0.0
             slope = u[0.5] / 0.5
             assert abs(slope) > 1e-6
@@ -238,8 +285,12 @@ def test_gpm_u_proportional_to_gamma_and_vanishes(model_T):
                 assert u[g] / g == pytest.approx(slope, rel=1e-9)
             # and θ̈ → baseline
             base = kernel_law(model_T, prm, q, qd, xdd, 0.0, "baseline", weighting)["thdd"]
-            np.testing.assert_allclose(kernel_law(model_T, prm, q, qd, xdd, 1e-8, "gpm", weighting)["thdd"],
-                                       base, rtol=0, atol=2e-8 * abs(slope) + 1e-14)
+            np.testing.assert_allclose(
+                kernel_law(model_T, prm, q, qd, xdd, 1e-8, "gpm", weighting)["thdd"],
+                base,
+                rtol=0,
+                atol=2e-8 * abs(slope) + 1e-14,
+            )
 
 
 def _Bplus(model, q):
@@ -252,8 +303,10 @@ def test_mm1_minus_rwde_is_half_G_term(model_T, gamma):
     """u_MM1 − u_RW-DE = (1−γ) B⁺ (G θ̇ / 2) with G = model.inertia_sensitivity, B = M_pθ S."""
     prm, _ = _prm(model_T)
     for q, qd, xdd in _states(model_T, 37):
-        d = (kernel_law(model_T, prm, q, qd, xdd, gamma, "mm1", "W1")["u"]
-             - kernel_law(model_T, prm, q, qd, xdd, gamma, "rw_de", "W1")["u"])
+        d = (
+            kernel_law(model_T, prm, q, qd, xdd, gamma, "mm1", "W1")["u"]
+            - kernel_law(model_T, prm, q, qd, xdd, gamma, "rw_de", "W1")["u"]
+        )
         G = model_T.inertia_sensitivity(q, qd[:2])
         expect = (1 - gamma) * _Bplus(model_T, q) @ (G @ qd[2:] / 2)
         assert abs(expect) > 0 or gamma == 1
@@ -266,10 +319,14 @@ def test_rwde_minus_rpade_is_h_term(model_T, gamma):
     """u_RW-DE − u_RPA-DE = −(1−γ) B⁺ h_p."""
     prm, _ = _prm(model_T)
     for q, qd, xdd in _states(model_T, 38):
-        d = (kernel_law(model_T, prm, q, qd, xdd, gamma, "rw_de", "W2")["u"]
-             - kernel_law(model_T, prm, q, qd, xdd, gamma, "rpa_de", "W2")["u"])
+        d = (
+            kernel_law(model_T, prm, q, qd, xdd, gamma, "rw_de", "W2")["u"]
+            - kernel_law(model_T, prm, q, qd, xdd, gamma, "rpa_de", "W2")["u"]
+        )
         expect = -(1 - gamma) * _Bplus(model_T, q) @ model_T.bias_forces(q, qd)[:2]
-        u_scale = abs(kernel_law(model_T, prm, q, qd, xdd, gamma, "rpa_de", "W2")["u"]) + abs(expect)
+        u_scale = abs(kernel_law(model_T, prm, q, qd, xdd, gamma, "rpa_de", "W2")["u"]) + abs(
+            expect
+        )
         assert d == pytest.approx(expect, rel=1e-9, abs=1e-12 * u_scale)
 
 
@@ -299,7 +356,9 @@ def _relative_path(model, law, dt, gamma=0.5, extra=1.0):
     diag = np.zeros(N_DIAG)
     path = [model.ee_position_relative(x[2:5])]
     for k in range(n):
-        st = simulator.step(prm, x, k, gamma, np.deg2rad(env.hard_speed_limit_deg_s), env.sigma_min_tol, diag)
+        st = simulator.step(
+            prm, x, k, gamma, np.deg2rad(env.hard_speed_limit_deg_s), env.sigma_min_tol, diag
+        )
         assert st == simulator.OK, (law, dt, k, st)
         if (k + 1) % every == 0:
             path.append(model.ee_position_relative(x[2:5]))
@@ -314,8 +373,10 @@ def test_relative_path_independent_of_law_up_to_zero_order_hold(model_T):
     for dt in (0.01, 0.0025):
         paths = {law: _relative_path(model_T, law, dt) for law in LAWS}
         spread[dt] = max(np.abs(paths[law] - paths["baseline"]).max() for law in ACTIVE)
-    print(f"\nmax relative-path difference between laws: Δt=0.01: {spread[0.01]:.3e} m, "
-          f"Δt=0.0025: {spread[0.0025]:.3e} m, ratio {spread[0.01] / spread[0.0025]:.2f}")
+    print(
+        f"\nmax relative-path difference between laws: Δt=0.01: {spread[0.01]:.3e} m, "
+        f"Δt=0.0025: {spread[0.0025]:.3e} m, ratio {spread[0.01] / spread[0.0025]:.2f}"
+    )
     assert spread[0.01] / spread[0.0025] >= 2.0
     assert spread[0.01] < 0.05 * np.linalg.norm(named_maneuver("T").d_m)
 
@@ -330,8 +391,9 @@ def _still_run(model, law, weighting, gamma, T=5.0):
     e0 = model.base_energy(x[:5], x[5:])
     n = int(round(T / env.dt))
     hist = np.zeros((n, N_DIAG))
-    k, st = simulator.run_episode(prm, x, n, gamma, np.deg2rad(env.hard_speed_limit_deg_s),
-                                  env.sigma_min_tol, hist)
+    k, st = simulator.run_episode(
+        prm, x, n, gamma, np.deg2rad(env.hard_speed_limit_deg_s), env.sigma_min_tol, hist
+    )
     assert (k, st) == (n, simulator.OK)
     return hist[:, D_EF] / e0, x
 
@@ -353,8 +415,10 @@ def test_gpm_dissipates_base_vibration(model_T, model_undamped, weighting, gamma
     # undamped model: the baseline conserves E_f, GPM must reduce it
     ef_b0, _ = _still_run(model_undamped, "baseline", weighting, gamma)
     ef_g0, _ = _still_run(model_undamped, "gpm", weighting, gamma)
-    print(f"\n{weighting} γ={gamma}: E_f(5 s)/E_f(0) damped: baseline {ef_b[-1]:.5f}, GPM {ef_g[-1]:.5f}; "
-          f"undamped: baseline {ef_b0[-1]:.8f}, GPM {ef_g0[-1]:.5f}")
+    print(
+        f"\n{weighting} γ={gamma}: E_f(5 s)/E_f(0) damped: baseline {ef_b[-1]:.5f}, GPM {ef_g[-1]:.5f}; "
+        f"undamped: baseline {ef_b0[-1]:.8f}, GPM {ef_g0[-1]:.5f}"
+    )
     assert ef_g[-1] < (1 - 1e-4) * ef_b[-1]
     assert ef_g.mean() < (1 - 1e-4) * ef_b.mean()
     assert np.abs(ef_b0 - 1.0).max() < 1e-8

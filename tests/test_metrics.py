@@ -10,8 +10,8 @@ import pytest
 from flexbase_env.metrics import NORMALISED, EpisodeRecord, episode_metrics, normalise
 
 DT = 0.1
-ENERGY = [1.0, 4.0, 2.0, 3.0]            # J
-ERROR = [0.1, 0.2, 0.3, 0.4]             # m
+ENERGY = [1.0, 4.0, 2.0, 3.0]  # J
+ERROR = [0.1, 0.2, 0.3, 0.4]  # m
 TAU = [[1.0, 2.0, 2.0], [0.0, 0.0, 3.0], [1.0, 1.0, 1.0], [2.0, 0.0, 0.0]]  # τᵀτ = 9, 9, 3, 4
 THETAD = [[0.1, 0.0, 0.0], [0.0, -np.pi / 2, 0.2], [0.3, 0.0, 0.0], [0.0, 0.0, 0.5]]  # rad/s
 
@@ -19,25 +19,27 @@ THETAD = [[0.1, 0.0, 0.0], [0.0, -np.pi / 2, 0.2], [0.3, 0.0, 0.0], [0.0, 0.0, 0
 def make_record(reasons=("", "", "", ""), T_m=None) -> EpisodeRecord:
     rec = EpisodeRecord(dt=DT, T_m=T_m)
     for k in range(4):
-        rec.append({
-            "t": DT * (k + 1),
-            "base_energy": ENERGY[k],
-            "tracking_error": ERROR[k],
-            "tau": np.array(TAU[k]),
-            "qd": np.concatenate([[0.01, -0.02], THETAD[k]]),  # base rates must not count
-            "gamma": 0.5,
-            "B_norm": 1.0,
-            "sigma_min_J": 0.5,
-            "termination_reason": reasons[k],
-        })
+        rec.append(
+            {
+                "t": DT * (k + 1),
+                "base_energy": ENERGY[k],
+                "tracking_error": ERROR[k],
+                "tau": np.array(TAU[k]),
+                "qd": np.concatenate([[0.01, -0.02], THETAD[k]]),  # base rates must not count
+                "gamma": 0.5,
+                "B_norm": 1.0,
+                "sigma_min_J": 0.5,
+                "termination_reason": reasons[k],
+            }
+        )
     return rec
 
 
 def test_hand_computed_metrics_stable():
     m = episode_metrics(make_record())
-    assert m.e == pytest.approx(0.25)                       # mean RSS error (0.1+0.2+0.3+0.4)/4
-    assert m.CE == pytest.approx((9 + 9 + 3 + 4) / 4)       # mean τᵀτ
-    assert m.peak_speed == pytest.approx(90.0)              # |−π/2| rad/s in deg/s
+    assert m.e == pytest.approx(0.25)  # mean RSS error (0.1+0.2+0.3+0.4)/4
+    assert m.CE == pytest.approx((9 + 9 + 3 + 4) / 4)  # mean τᵀτ
+    assert m.peak_speed == pytest.approx(90.0)  # |−π/2| rad/s in deg/s
     assert m.Ef_peak == pytest.approx(4.0)
     assert m.Ef_final == pytest.approx(3.0)
     assert m.Ef_integral == pytest.approx((1 + 4 + 2 + 3) * DT)  # Σ E_f Δt, J·s

@@ -39,16 +39,28 @@ print(json.dumps({"out": out.tolist(), "cache": str(flexbase_env.NUMBA_CACHE_DIR
 
 def _probe(root: Path, cache: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(root), NUMBA_CACHE_DIR=str(cache))
-    res = subprocess.run([sys.executable, "-c", PROBE], cwd=root, env=env, capture_output=True,
-                         text=True, timeout=600)
+    res = subprocess.run(
+        [sys.executable, "-c", PROBE],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert res.returncode == 0, res.stderr
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 def test_kernel_sources_are_the_njit_modules_and_their_imports():
     names = {p.name for p in _numba_cache.kernel_modules()}
-    assert {"dynamics.py", "kinematics.py", "laws.py", "simulator.py", "params.py",
-            "observation.py"} <= names
+    assert {
+        "dynamics.py",
+        "kinematics.py",
+        "laws.py",
+        "simulator.py",
+        "params.py",
+        "observation.py",
+    } <= names
     assert not names & {"env.py", "render.py", "metrics.py", "rollout.py", "_numba_cache.py"}
     assert flexbase_env.NUMBA_CACHE_DIR.name.endswith(_numba_cache.source_hash())
 

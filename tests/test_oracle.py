@@ -7,6 +7,8 @@ import json
 
 import numpy as np
 import pytest
+from flexbase.supervisors import make_supervisor
+from flexbase.supervisors.oracle import OracleProblem, OracleSettings, OracleSupervisor, solve
 
 import flexbase_env  # noqa: F401
 from flexbase_env.env import FlexBaseEnv
@@ -15,8 +17,6 @@ from flexbase_env.params import D_EF, N_DIAG
 from flexbase_env.rollout import rollout
 from flexbase_env.schedule import evaluate_schedules
 from flexbase_env.simulator import OK, run_episode
-from flexbase.supervisors import make_supervisor
-from flexbase.supervisors.oracle import OracleProblem, OracleSettings, OracleSupervisor, solve
 
 SMALL = OracleSettings(segments=4, budget=48, popsize=8, seed=0)
 THESIS_GAMMAS = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
@@ -29,8 +29,9 @@ def test_schedule_kernel_matches_env_rollout():
     env.reset()
     rng = np.random.default_rng(3)
     gam = 10 ** rng.uniform(-1.5, 0, env.n_steps)
-    r = evaluate_schedules(env.prm, env._x.copy(), np.stack([gam, np.ones(env.n_steps)]),
-                           np.deg2rad(360.0), 1e-3)
+    r = evaluate_schedules(
+        env.prm, env._x.copy(), np.stack([gam, np.ones(env.n_steps)]), np.deg2rad(360.0), 1e-3
+    )
 
     class Seq:
         k = 0
@@ -53,8 +54,9 @@ def _fixed_runs(problem):
     for g in THESIS_GAMMAS:
         x = problem.x0.copy()
         hist = np.zeros((problem.n_steps, N_DIAG))
-        k, st = run_episode(problem.prm, x, problem.n_steps, g, problem.hard_limit,
-                            problem.sigma_tol, hist)
+        k, st = run_episode(
+            problem.prm, x, problem.n_steps, g, problem.hard_limit, problem.sigma_tol, hist
+        )
         thd = np.max(np.abs(hist[:k, 19]))  # D_THD_PEAK
         ok = st == OK and k == problem.n_steps and thd <= problem.speed_limit
         out.append((float(np.sum(hist[:k, D_EF]) * problem.dt), ok))
@@ -113,7 +115,9 @@ def _y_mapping():
 
 
 def test_oracle_is_not_causal_and_needs_the_maneuver(tmp_path):
-    sup = make_supervisor({"type": "oracle", "segments": 3, "budget": 0, "cache_dir": str(tmp_path)})
+    sup = make_supervisor(
+        {"type": "oracle", "segments": 3, "budget": 0, "cache_dir": str(tmp_path)}
+    )
     assert isinstance(sup, OracleSupervisor) and sup.causal is False
     with pytest.raises(RuntimeError, match="needs the maneuver"):
         sup.predict(np.zeros(19, np.float32))

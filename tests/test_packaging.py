@@ -26,7 +26,8 @@ def _shadow_packages(root: Path) -> Path:
         pkg = root / name
         pkg.mkdir(parents=True)
         (pkg / "__init__.py").write_text(
-            f"raise ImportError('the foreign top-level package {name!r} was imported')\n")
+            f"raise ImportError('the foreign top-level package {name!r} was imported')\n"
+        )
     return root
 
 
@@ -34,24 +35,37 @@ def test_every_module_imports_under_the_flexbase_namespace():
     import flexbase
 
     names = ["flexbase_env"]
-    for sub in ("flexbase_env", "flexbase.supervisors", "flexbase.evaluate", "flexbase.train",
-                "flexbase.configs"):
+    for sub in (
+        "flexbase_env",
+        "flexbase.supervisors",
+        "flexbase.evaluate",
+        "flexbase.train",
+        "flexbase.configs",
+    ):
         pkg = importlib.import_module(sub)
-        names += [m.name for m in pkgutil.walk_packages(pkg.__path__, sub + ".")
-                  if not m.name.endswith("__main__")]
+        names += [
+            m.name
+            for m in pkgutil.walk_packages(pkg.__path__, sub + ".")
+            if not m.name.endswith("__main__")
+        ]
     for name in names:
         importlib.import_module(name)
     assert flexbase.__version__
     for bare in BARE:  # nothing of ours was imported under a bare top-level name
         mod = sys.modules.get(bare)
-        assert mod is None or not str(getattr(mod, "__file__", "") or "").startswith(str(REPO)), bare
+        assert mod is None or not str(getattr(mod, "__file__", "") or "").startswith(str(REPO)), (
+            bare
+        )
 
 
 def test_import_flexbase_env_pulls_in_neither_torch_nor_sb3():
-    code = ("import sys, flexbase_env, gymnasium as gym; gym.make('FlexBase-v0');"
-            "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                         check=True)
+    code = (
+        "import sys, flexbase_env, gymnasium as gym; gym.make('FlexBase-v0');"
+        "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
+    )
     assert out.stdout.strip() == "[]"
 
 
@@ -61,8 +75,9 @@ def test_clis_start_beside_colliding_packages(tmp_path, argv):
     exe = Path(sys.executable).with_name(argv[0])
     if not exe.exists():
         pytest.skip(f"console script {argv[0]} not installed next to {sys.executable}")
-    proc = subprocess.run([str(exe), *argv[1:]], capture_output=True, text=True, timeout=300,
-                          env=env, cwd=tmp_path)
+    proc = subprocess.run(
+        [str(exe), *argv[1:]], capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     assert "usage" in proc.stdout.lower()
 
@@ -73,8 +88,26 @@ def test_evaluate_runs_beside_colliding_packages(tmp_path):
     if not exe.exists():
         pytest.skip(f"console script flexbase not installed next to {sys.executable}")
     out = tmp_path / "out"
-    proc = subprocess.run([str(exe), "evaluate", "--supervisors", "fixed_0.5", "--maneuvers", "Y",
-                           "--jobs", "1", "--no-plots", "--no-progress", "--out", str(out)],
-                          capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    proc = subprocess.run(
+        [
+            str(exe),
+            "evaluate",
+            "--supervisors",
+            "fixed_0.5",
+            "--maneuvers",
+            "Y",
+            "--jobs",
+            "1",
+            "--no-plots",
+            "--no-progress",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "fixed_0.5" in proc.stdout

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flexbase_env.config import from_dict, load_model_config, to_dict, ModelConfig
+from flexbase_env.config import ModelConfig, from_dict, load_model_config, to_dict
 from flexbase_env.model import FlexBaseModel
 
 pin = pytest.importorskip("pinocchio")
@@ -21,14 +21,25 @@ def pinocchio_chain(cfg, payload: float, gravity=(0.0, 0.0), payload_inertia: fl
         jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
         com = np.array([lk.com_fraction * lk.length, 0.0, 0.0])
         # rotational inertia about the centre of mass; only the z entry matters in the plane
-        model.appendBodyToJoint(jid, pin.Inertia(lk.mass, com, np.diag([1.0, 1.0, lk.inertia])),
-                                pin.SE3.Identity())
+        model.appendBodyToJoint(
+            jid, pin.Inertia(lk.mass, com, np.diag([1.0, 1.0, lk.inertia])), pin.SE3.Identity()
+        )
         if i == len(cfg.links) - 1:
-            model.appendBodyToJoint(jid, pin.Inertia(payload, np.array([lk.length, 0, 0]),
-                                                     np.diag([0.0, 0.0, payload_inertia])),
-                                    pin.SE3.Identity())
-            model.addFrame(pin.Frame("tip", jid, pin.SE3(np.eye(3), np.array([lk.length, 0, 0])),
-                                     pin.FrameType.OP_FRAME))
+            model.appendBodyToJoint(
+                jid,
+                pin.Inertia(
+                    payload, np.array([lk.length, 0, 0]), np.diag([0.0, 0.0, payload_inertia])
+                ),
+                pin.SE3.Identity(),
+            )
+            model.addFrame(
+                pin.Frame(
+                    "tip",
+                    jid,
+                    pin.SE3(np.eye(3), np.array([lk.length, 0, 0])),
+                    pin.FrameType.OP_FRAME,
+                )
+            )
         placement = pin.SE3(np.eye(3), np.array([lk.length, 0.0, 0.0]))
         parent = jid
     model.gravity = pin.Motion(np.array([gravity[0], gravity[1], 0.0, 0, 0, 0]))
@@ -48,8 +59,9 @@ def test_mass_matrix_and_bias_match_pinocchio(payload, payload_inertia):
         h = pin.rnea(pm, pd, q, qd, np.zeros(5))
         # relative to the largest entry: both are double-precision evaluations of one quantity
         np.testing.assert_allclose(ours.mass_matrix(q), M, rtol=0, atol=1e-12 * np.abs(M).max())
-        np.testing.assert_allclose(ours.bias_forces(q, qd), h, rtol=0,
-                                   atol=1e-12 * max(np.abs(h).max(), 1.0))
+        np.testing.assert_allclose(
+            ours.bias_forces(q, qd), h, rtol=0, atol=1e-12 * max(np.abs(h).max(), 1.0)
+        )
 
 
 def test_gravity_and_tip_match_pinocchio():
@@ -66,5 +78,6 @@ def test_gravity_and_tip_match_pinocchio():
         g = pin.computeGeneralizedGravity(pm, pd, q)
         np.testing.assert_allclose(ours.gravity_forces(q), g, rtol=0, atol=1e-10 * np.abs(g).max())
         pin.framesForwardKinematics(pm, pd, q)
-        np.testing.assert_allclose(ours.ee_position_inertial(q), pd.oMf[fid].translation[:2],
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            ours.ee_position_inertial(q), pd.oMf[fid].translation[:2], atol=1e-12
+        )

@@ -8,13 +8,12 @@ import warnings
 
 import pytest
 import yaml
+from flexbase.supervisors import PPOSupervisor, make_supervisor
+from test_supervisors import train_tiny_ppo
 
 from flexbase_env.config import V0_ENV_SETTINGS
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.rollout import rollout
-from flexbase.supervisors import PPOSupervisor, make_supervisor
-
-from test_supervisors import train_tiny_ppo
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +31,10 @@ def _copy(src, dst, config: dict, files=("model.zip", "vecnormalize.pkl")):
     return dst
 
 
-CFG = {"env": {"law": "rw_de", "weighting": "W1", "gamma_min": 1e-5},
-       "normalize": {"norm_obs": True, "norm_reward": True}}
+CFG = {
+    "env": {"law": "rw_de", "weighting": "W1", "gamma_min": 1e-5},
+    "normalize": {"norm_obs": True, "norm_reward": True},
+}
 
 
 def test_norm_obs_without_vecnormalize_file_is_an_error(tmp_path, run):
@@ -44,7 +45,9 @@ def test_norm_obs_without_vecnormalize_file_is_an_error(tmp_path, run):
     with pytest.raises(FileNotFoundError, match=r"vecnormalize\.pkl"):
         make_supervisor({"type": "ppo", "path": str(d)})
     # without norm_obs the same directory is fine
-    d2 = _copy(run, tmp_path / "r2", {**CFG, "normalize": {"norm_obs": False}}, files=("model.zip",))
+    d2 = _copy(
+        run, tmp_path / "r2", {**CFG, "normalize": {"norm_obs": False}}, files=("model.zip",)
+    )
     assert PPOSupervisor.from_dir(d2).vecnormalize_path is None
 
 
@@ -83,16 +86,28 @@ def test_matching_law_and_weighting_does_not_warn(tmp_path, run):
 
 
 def _with_meta(env_config: dict) -> dict:
-    return {**CFG, "meta": {"env_config": {"law": "rw_de", "weighting": "W1", "dt": 0.01,
-                                           **env_config}}}
+    return {
+        **CFG,
+        "meta": {"env_config": {"law": "rw_de", "weighting": "W1", "dt": 0.01, **env_config}},
+    }
 
 
-@pytest.mark.parametrize("meta,env_kw,expect", [
-    ({}, {}, ["wrench_metric joint", "0.01 s"]),  # before the options: v0's joint, control_dt = dt
-    ({"wrench_metric": "modal", "control_dt": 0.001}, {"wrench_metric": "joint"},
-     ["wrench_metric modal"]),
-    ({"wrench_metric": "modal", "control_dt": 0.001}, {"control_dt": 0.002}, ["0.001 s"]),
-])
+@pytest.mark.parametrize(
+    "meta,env_kw,expect",
+    [
+        (
+            {},
+            {},
+            ["wrench_metric joint", "0.01 s"],
+        ),  # before the options: v0's joint, control_dt = dt
+        (
+            {"wrench_metric": "modal", "control_dt": 0.001},
+            {"wrench_metric": "joint"},
+            ["wrench_metric modal"],
+        ),
+        ({"wrench_metric": "modal", "control_dt": 0.001}, {"control_dt": 0.002}, ["0.001 s"]),
+    ],
+)
 def test_sampling_or_metric_mismatch_warns(tmp_path, run, meta, env_kw, expect):
     sup = PPOSupervisor.from_dir(_copy(run, tmp_path / "r", _with_meta(meta)))
     env = FlexBaseEnv(maneuver="T", duration_factor=1.0, **env_kw)

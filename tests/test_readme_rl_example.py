@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from flexbase.supervisors.gamma_map import SAFE_GAMMA_CENTER, action_to_gamma, gamma_to_action
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -42,8 +41,9 @@ def test_readme_sb3_example_trains_and_completes_T():
     torch.set_num_threads(1)
     code = readme_example()
     assert "LogGammaAction" in code and ".learn(" in code
-    body = [ln for ln in code.splitlines()
-            if ln.strip() and not ln.startswith(("import ", "from "))]
+    body = [
+        ln for ln in code.splitlines() if ln.strip() and not ln.startswith(("import ", "from "))
+    ]
     assert len(body) <= 12, body  # "a ten-line example" (imports aside)
     ns: dict = {}
     exec(compile(code, str(README), "exec"), ns)  # noqa: S102 (our own README)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from flexbase.evaluate import reproduce as R
+
 from flexbase_env.config import ConfigError
 from flexbase_env.model import FlexBaseModel
 
@@ -54,12 +54,22 @@ def test_scan_poses_are_feasible_and_seeded():
         lo, hi = R.SCAN_THETA_DEG
         assert all(lo <= x <= hi for x in p["theta0_deg"])
         mdl = FlexBaseModel(prof.model_config(base_nominal_deg=p["base_deg"]), 0.0, p["theta0_deg"])
-        assert np.linalg.svd(mdl.robot_jacobian(mdl.theta_initial), compute_uv=False)[-1] >= R.SCAN_SIGMA_MIN
+        assert (
+            np.linalg.svd(mdl.robot_jacobian(mdl.theta_initial), compute_uv=False)[-1]
+            >= R.SCAN_SIGMA_MIN
+        )
 
 
 def _row(man, law, w, sup, e=None, unstable=False, **kw):
-    return {"maneuver": man, "law": law, "weighting": w, "supervisor": sup, "unstable": unstable,
-            "Ef_integral_norm": None if unstable else e, **kw}
+    return {
+        "maneuver": man,
+        "law": law,
+        "weighting": w,
+        "supervisor": sup,
+        "unstable": unstable,
+        "Ef_integral_norm": None if unstable else e,
+        **kw,
+    }
 
 
 def test_verdicts_are_mechanical():
@@ -67,17 +77,36 @@ def test_verdicts_are_mechanical():
     assert R._holds({"T": True, "Y": False}) == "partly"
     assert R._holds({"T": False}) == "not"
     assert R._holds({"T": None}) == "n/a"
-    ix = R._index([_row("T", "gpm", "W1", "fixed_1e-5", 0.999), _row("Y", "gpm", "W1", "fixed_1e-5", 1.05),
-                   _row("T", "rpa_de", "W1", "fixed_1e-5", unstable=True)])
+    ix = R._index(
+        [
+            _row("T", "gpm", "W1", "fixed_1e-5", 0.999),
+            _row("Y", "gpm", "W1", "fixed_1e-5", 1.05),
+            _row("T", "rpa_de", "W1", "fixed_1e-5", unstable=True),
+        ]
+    )
     f = R.fixed_findings(ix)
     assert f["F1"][1] == {"T": True, "Y": False}
     assert f["F3"][1] == {"T": True}
 
 
 def test_table6_points_inside_ranges():
-    rows = [_row("Y", "rw_de", "W1", "fuzzy_case1@135", 0.9, e_norm=0.8, CE_norm=2.0, peak_speed_norm=0.5),
-            _row("Y", "rw_de", "W3", "fuzzy_case2@45", 0.9, e_norm=1.1, CE_norm=2.0, peak_speed_norm=0.5),
-            _row("Y", "rw_de", "W1", "fuzzy_case3@90", unstable=True, e_norm=None, CE_norm=None,
-                 peak_speed_norm=None)]
+    rows = [
+        _row(
+            "Y", "rw_de", "W1", "fuzzy_case1@135", 0.9, e_norm=0.8, CE_norm=2.0, peak_speed_norm=0.5
+        ),
+        _row(
+            "Y", "rw_de", "W3", "fuzzy_case2@45", 0.9, e_norm=1.1, CE_norm=2.0, peak_speed_norm=0.5
+        ),
+        _row(
+            "Y",
+            "rw_de",
+            "W1",
+            "fuzzy_case3@90",
+            unstable=True,
+            e_norm=None,
+            CE_norm=None,
+            peak_speed_norm=None,
+        ),
+    ]
     pts, inside = R.table6_points(R._index(rows))
     assert len(pts) == 3 and inside == 1

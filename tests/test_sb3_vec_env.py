@@ -19,8 +19,9 @@ SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
 
 def test_adapter_equals_dummy_vec_env_of_single_envs():
     laws = ["rw_de", "gpm", "rpa_de", "mm1"]
-    ref = DummyVecEnv([functools.partial(gym.make, "FlexBase-v1", law=law, maneuver=SHORT)
-                       for law in laws])
+    ref = DummyVecEnv(
+        [functools.partial(gym.make, "FlexBase-v1", law=law, maneuver=SHORT) for law in laws]
+    )
     vec = FlexBaseSB3VecEnv(4, law=laws, maneuver=SHORT)
     ref.seed(3)
     vec.seed(3)
@@ -38,7 +39,9 @@ def test_adapter_equals_dummy_vec_env_of_single_envs():
         assert r1.dtype == r2.dtype == np.float32
         np.testing.assert_array_equal(d1, d2)
         for i in np.flatnonzero(d2):
-            np.testing.assert_array_equal(i1[i]["terminal_observation"], i2[i]["terminal_observation"])
+            np.testing.assert_array_equal(
+                i1[i]["terminal_observation"], i2[i]["terminal_observation"]
+            )
             assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
             ends["truncated" if i2[i]["TimeLimit.truncated"] else "terminated"] += 1
     assert ends["terminated"] >= 1 and ends["truncated"] >= 1, ends
@@ -55,7 +58,10 @@ def test_ppo_learns_on_adapter_with_vec_normalize():
     assert venv.obs_rms.count > 512  # VecNormalize saw the batched observations
     after = list(model.policy.parameters())
     assert all(np.isfinite(p.detach().numpy()).all() for p in after)
-    assert any(not np.array_equal(b.numpy(), a.detach().numpy()) for b, a in zip(before, after))
+    assert any(
+        not np.array_equal(b.numpy(), a.detach().numpy())
+        for b, a in zip(before, after, strict=True)
+    )
     venv.close()
 
 

@@ -11,14 +11,20 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
-
-from flexbase_env.config import ConfigError
-from flexbase_env.observation import OBS_DIM, PD, THETAD
 from flexbase.supervisors import (
-    FixedGamma, FuzzySupervisor, Supervisor, action_to_gamma, available_supervisors,
-    gamma_to_action, load_supervisor_config, make_supervisor,
+    FixedGamma,
+    FuzzySupervisor,
+    Supervisor,
+    action_to_gamma,
+    available_supervisors,
+    gamma_to_action,
+    load_supervisor_config,
+    make_supervisor,
 )
 from flexbase.supervisors.registry import SUPERVISOR_CONFIG_DIR, resolve_policy_path
+
+from flexbase_env.config import ConfigError
+from flexbase_env.observation import OBS_DIM
 
 THESIS_FIXED = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
 
@@ -50,7 +56,9 @@ def test_single_and_batched_shapes(sup):
     rng = np.random.default_rng(0)
     g1, state = sup.predict(rng.normal(size=OBS_DIM).astype(np.float32))
     assert g1.shape == (1,) and g1.dtype == np.float32 and state is None
-    gb, _ = sup.predict(rng.normal(size=(4, OBS_DIM)), episode_start=np.array([True, False, False, True]))
+    gb, _ = sup.predict(
+        rng.normal(size=(4, OBS_DIM)), episode_start=np.array([True, False, False, True])
+    )
     assert gb.shape == (4, 1) and gb.dtype == np.float32
     assert np.all((gb >= 0) & (gb <= 1))
     assert sup(rng.normal(size=OBS_DIM)).shape == (1,)
@@ -79,10 +87,12 @@ def test_episode_start_resets_only_flagged_envs():
     np.testing.assert_allclose(sup.predict(obs, episode_start=first)[0][:, 0], [0, 0, 0])
     none = np.zeros(3, dtype=bool)
     np.testing.assert_allclose(sup.predict(obs, episode_start=none)[0][:, 0], [0.1, 0.1, 0.1])
-    np.testing.assert_allclose(sup.predict(obs, episode_start=np.array([False, True, False]))[0][:, 0],
-                               [0.2, 0.0, 0.2])
-    np.testing.assert_allclose(sup.predict(obs, episode_start=None)[0][:, 0], [0.3, 0.1, 0.3],
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        sup.predict(obs, episode_start=np.array([False, True, False]))[0][:, 0], [0.2, 0.0, 0.2]
+    )
+    np.testing.assert_allclose(
+        sup.predict(obs, episode_start=None)[0][:, 0], [0.3, 0.1, 0.3], rtol=1e-6
+    )
     sup.reset()
     np.testing.assert_allclose(sup.predict(obs)[0][:, 0], [0, 0, 0])
 
@@ -103,7 +113,9 @@ def test_fixed_gamma_returns_constant(gamma):
     np.testing.assert_array_equal(g, np.full((3, 1), gamma, dtype=np.float32))
 
 
-@pytest.mark.parametrize("bad", [-1e-9, 1.0000001, math.nan, math.inf, -math.inf, "abc", None, True])
+@pytest.mark.parametrize(
+    "bad", [-1e-9, 1.0000001, math.nan, math.inf, -math.inf, "abc", None, True]
+)
 def test_fixed_gamma_validation(bad):
     with pytest.raises(ValueError, match=r"gamma.*\[0, 1\]"):
         FixedGamma(bad)
@@ -113,7 +125,7 @@ def test_fixed_gamma_validation(bad):
 @pytest.mark.parametrize("gamma", THESIS_FIXED)
 def test_registry_fixed_thesis_set_files(gamma):
     names = [n for n in available_supervisors() if n.startswith("fixed_")]
-    matches = [n for n in names if float(n[len("fixed_"):]) == gamma]
+    matches = [n for n in names if float(n[len("fixed_") :]) == gamma]
     assert len(matches) == 1, f"expected one config file for gamma={gamma}, have {names}"
     cfg = load_supervisor_config(matches[0])
     assert cfg["type"] == "fixed" and isinstance(cfg["gamma"], float) and cfg["gamma"] == gamma
@@ -130,8 +142,15 @@ def test_registry_fixed_by_name_rule():
         make_supervisor("fixed_2")
 
 
-@pytest.mark.parametrize("case,bd", [("case1", (0.15, 0.75)), ("case2", (0.15, 0.80)),
-                                     ("case3", (0.15, 0.85)), ("case4", (0.20, 0.85))])
+@pytest.mark.parametrize(
+    "case,bd",
+    [
+        ("case1", (0.15, 0.75)),
+        ("case2", (0.15, 0.80)),
+        ("case3", (0.15, 0.85)),
+        ("case4", (0.20, 0.85)),
+    ],
+)
 def test_registry_fuzzy_cases(case, bd):
     sup = make_supervisor(f"fuzzy_{case}")
     assert isinstance(sup, FuzzySupervisor)
@@ -141,24 +160,29 @@ def test_registry_fuzzy_cases(case, bd):
 
 
 def test_registry_dicts_and_passthrough():
-    sup = make_supervisor({"type": "fuzzy", "b": 0.3, "d": 0.6, "speed_limit_deg_s": 90, "idle_gamma": 0.0})
+    sup = make_supervisor(
+        {"type": "fuzzy", "b": 0.3, "d": 0.6, "speed_limit_deg_s": 90, "idle_gamma": 0.0}
+    )
     assert (sup.b, sup.d, sup.speed_limit_deg_s, sup.idle_gamma) == (0.3, 0.6, 90.0, 0.0)
     fixed = FixedGamma(0.2)
     assert make_supervisor(fixed) is fixed
 
 
-@pytest.mark.parametrize("cfg,pattern", [
-    ({"type": "fixed", "gamma": 0.1, "gama": 1}, r"gama.*allowed.*gamma"),
-    ({"type": "fuzzy", "case": "case1", "limit": 90}, r"limit.*allowed"),
-    ({"type": "neural", "gamma": 0.1}, r"type.*fixed.*fuzzy.*ppo"),
-    ({"gamma": 0.1}, r"type.*fixed.*fuzzy.*ppo"),
-    ({"type": "fixed"}, r"gamma"),
-    ({"type": "fuzzy", "case": "case9"}, r"case.*case1"),
-    ({"type": "fuzzy", "case": "case1", "b": 0.2}, r"either 'case'"),
-    ({"type": "fuzzy", "b": 0.2}, r"'b' and 'd'"),
-    ({"type": "fuzzy", "case": "case1", "speed_limit_deg_s": -5}, r"speed_limit_deg_s"),
-    ({"type": "ppo"}, r"path"),
-])
+@pytest.mark.parametrize(
+    "cfg,pattern",
+    [
+        ({"type": "fixed", "gamma": 0.1, "gama": 1}, r"gama.*allowed.*gamma"),
+        ({"type": "fuzzy", "case": "case1", "limit": 90}, r"limit.*allowed"),
+        ({"type": "neural", "gamma": 0.1}, r"type.*fixed.*fuzzy.*ppo"),
+        ({"gamma": 0.1}, r"type.*fixed.*fuzzy.*ppo"),
+        ({"type": "fixed"}, r"gamma"),
+        ({"type": "fuzzy", "case": "case9"}, r"case.*case1"),
+        ({"type": "fuzzy", "case": "case1", "b": 0.2}, r"either 'case'"),
+        ({"type": "fuzzy", "b": 0.2}, r"'b' and 'd'"),
+        ({"type": "fuzzy", "case": "case1", "speed_limit_deg_s": -5}, r"speed_limit_deg_s"),
+        ({"type": "ppo"}, r"path"),
+    ],
+)
 def test_registry_bad_configs(cfg, pattern):
     with pytest.raises(ValueError, match=pattern):
         make_supervisor(cfg)
@@ -189,12 +213,17 @@ def test_registry_ppo_config():
     cfg = load_supervisor_config("ppo")
     assert cfg["type"] == "ppo"
     target = resolve_policy_path(cfg["path"])
-    assert target == Path(__import__("flexbase.supervisors", fromlist=["_"]).__file__).resolve().parent / cfg["path"]
+    assert (
+        target
+        == Path(__import__("flexbase.supervisors", fromlist=["_"]).__file__).resolve().parent
+        / cfg["path"]
+    )
     if not (target.exists() or target.with_name(target.name + ".zip").exists()):
         with pytest.raises(FileNotFoundError, match="ppo_rw_de_W1"):
             make_supervisor("ppo")
     else:
         from flexbase.supervisors import PPOSupervisor
+
         assert isinstance(make_supervisor("ppo"), PPOSupervisor)
 
 
@@ -234,7 +263,7 @@ class ToyEnv(gym.Env):
 
     def step(self, action):
         self.t += 1
-        return self._obs(), -float(action[0]) ** 2, False, self.t >= 16, {}
+        return self._obs(), -(float(action[0]) ** 2), False, self.t >= 16, {}
 
 
 def train_tiny_ppo(out_dir: Path, gamma_min: float | None = None) -> tuple[object, object]:
@@ -301,11 +330,18 @@ def test_ppo_from_dir_and_config_gamma_min(tmp_path, tiny_ppo):
     # registry with a run directory and with a model file
     via_reg = make_supervisor({"type": "ppo", "path": str(run)})
     np.testing.assert_allclose(via_reg.predict(obs)[0], sup.predict(obs)[0])
-    via_zip = make_supervisor({"type": "ppo", "path": str(d / "model.zip"),
-                               "vecnormalize_path": str(d / "vecnormalize.pkl")})
+    via_zip = make_supervisor(
+        {
+            "type": "ppo",
+            "path": str(d / "model.zip"),
+            "vecnormalize_path": str(d / "vecnormalize.pkl"),
+        }
+    )
     np.testing.assert_allclose(via_zip.predict(obs)[0][:, 0], action_to_gamma(a[:, 0]), rtol=1e-5)
     lin = PPOSupervisor.from_dir(run, gamma_mapping="linear")
-    np.testing.assert_allclose(lin.predict(obs)[0][:, 0], (np.clip(a[:, 0], -1, 1) + 1) / 2, rtol=1e-5)
+    np.testing.assert_allclose(
+        lin.predict(obs)[0][:, 0], (np.clip(a[:, 0], -1, 1) + 1) / 2, rtol=1e-5
+    )
 
 
 def test_ppo_from_dir_pairs_best_model_with_its_statistics(tmp_path, tiny_ppo):
@@ -323,7 +359,9 @@ def test_ppo_from_dir_pairs_best_model_with_its_statistics(tmp_path, tiny_ppo):
     assert best.model_path.name == "best_model.zip"
     assert best.vecnormalize_path.name == "best_vecnormalize.pkl"
     (run / "best_vecnormalize.pkl").unlink()  # older runs: fall back to the final statistics
-    assert PPOSupervisor.from_dir(run, prefer_best=True).vecnormalize_path.name == "vecnormalize.pkl"
+    assert (
+        PPOSupervisor.from_dir(run, prefer_best=True).vecnormalize_path.name == "vecnormalize.pkl"
+    )
 
 
 def test_ppo_errors(tmp_path, tiny_ppo):
@@ -418,19 +456,23 @@ def test_harness_takes_a_run_directory_and_a_yaml_file(tmp_path, tiny_ppo):
     assert skipped == {}
     assert [s.supervisor for s in specs] == ["baseline", "my_ppo", "my_fixed", "fixed_0.5"]
     assert specs[1].supervisor_config["path"] == str(run.resolve())
-    assert specs[2].supervisor_config == specs[3].supervisor_config == {"type": "fixed", "gamma": 0.5}
+    assert (
+        specs[2].supervisor_config == specs[3].supervisor_config == {"type": "fixed", "gamma": 0.5}
+    )
     g = run_grid(specs, tmp_path / "out", jobs=1, progress=False)
     assert not g.failures
     ppo, a, b = (r["metrics"] for r in g.ok[1:])
     assert a == b  # the YAML file and the name are the same supervisor
     assert a["n_steps"] == 150
     # the run directory's row is the episode of PPOSupervisor.from_dir(run), run directly
-    from flexbase_env.metrics import episode_metrics
-    from flexbase_env.rollout import rollout
     from flexbase.supervisors import PPOSupervisor
 
-    direct = episode_metrics(rollout(gym.make("FlexBase-v1", maneuver="T", **env),
-                                     PPOSupervisor.from_dir(run)))
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout
+
+    direct = episode_metrics(
+        rollout(gym.make("FlexBase-v1", maneuver="T", **env), PPOSupervisor.from_dir(run))
+    )
     assert ppo["n_steps"] == direct.n_steps
     assert ppo["Ef_integral"] == pytest.approx(direct.Ef_integral, rel=1e-12)
     with pytest.raises(ConfigError, match="both named 'my_ppo'"):

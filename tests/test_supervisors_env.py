@@ -11,10 +11,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from flexbase.supervisors import FuzzySupervisor, Supervisor, available_supervisors, make_supervisor
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env.observation import GAMMA_PREV, OBS_DIM
-from flexbase.supervisors import FuzzySupervisor, Supervisor, available_supervisors, make_supervisor
 
 ENV_KWARGS = {"maneuver": "T", "law": "rw_de", "weighting": "W1"}
 
@@ -62,8 +62,9 @@ def _build(name: str, ppo_dir: Path) -> Supervisor:
     if name == "ppo":  # the shipped policy may not exist yet: use the tiny one
         return make_supervisor({"type": "ppo", "path": str(ppo_dir)})
     if name == "oracle":  # a small search, cached beside the tiny policy
-        return make_supervisor("oracle", segments=3, budget=24, popsize=8,
-                               cache_dir=str(ppo_dir / "oracle"))
+        return make_supervisor(
+            "oracle", segments=3, budget=24, popsize=8, cache_dir=str(ppo_dir / "oracle")
+        )
     return make_supervisor(name)
 
 
@@ -113,8 +114,10 @@ def test_evaluate_policy_accepts_supervisor(name, tiny_ppo_dir):
     from stable_baselines3.common.monitor import Monitor
 
     if name == "oracle":
-        pytest.skip("the oracle is not causal: it needs the maneuver (begin_episode), which "
-                    "evaluate_policy does not give")
+        pytest.skip(
+            "the oracle is not causal: it needs the maneuver (begin_episode), which "
+            "evaluate_policy does not give"
+        )
     env = Monitor(make_env())
     sup = _build(name, tiny_ppo_dir)
     rewards, lengths = evaluate_policy(sup, env, n_eval_episodes=1, return_episode_rewards=True)
@@ -139,7 +142,8 @@ def test_evaluate_policy_vectorised_fuzzy():
 
     make_env().close()  # skip early if not registered
     venv = DummyVecEnv([lambda: Monitor(gym.make("FlexBase-v1", **ENV_KWARGS)) for _ in range(2)])
-    rewards, lengths = evaluate_policy(make_supervisor("fuzzy_case4"), venv, n_eval_episodes=2,
-                                       return_episode_rewards=True)
+    rewards, lengths = evaluate_policy(
+        make_supervisor("fuzzy_case4"), venv, n_eval_episodes=2, return_episode_rewards=True
+    )
     venv.close()
     assert len(rewards) == 2 and np.all(np.isfinite(rewards)) and min(lengths) > 1

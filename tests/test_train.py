@@ -12,11 +12,12 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from flexbase_env.env import FlexBaseEnv  # noqa: E402
 from flexbase.supervisors.gamma_map import action_to_gamma  # noqa: E402
-from flexbase_env.config import ConfigError  # noqa: E402
 from flexbase.train.config import DEFAULTS, load_config, validate_config  # noqa: E402
 from flexbase.train.wrappers import LogGammaAction, ManeuverCycle, ManeuverMix  # noqa: E402
+
+from flexbase_env.config import ConfigError  # noqa: E402
+from flexbase_env.env import FlexBaseEnv  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 GMIN = 1e-4  # not the default 1e-5, so the test sees that config.yaml's gamma_min is used
@@ -25,10 +26,16 @@ GMIN = 1e-4  # not the default 1e-5, so the test sees that config.yaml's gamma_m
 def tiny_config(**over) -> dict:
     cfg = {
         "env": {"maneuver_mix": {"T": 0.3, "Y": 0.3, "random": 0.4}, "gamma_min": GMIN},
-        "n_envs": 2, "n_timesteps": 256, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
+        "n_envs": 2,
+        "n_timesteps": 256,
+        "n_steps": 64,
+        "batch_size": 32,
+        "n_epochs": 1,
         "policy_kwargs": {"net_arch": [16, 16]},
-        "seed": 3, "eval": {"freq": 128, "n_random": 1, "seed": 99},
-        "checkpoint_freq": 128, "tensorboard": True,
+        "seed": 3,
+        "eval": {"freq": 128, "n_random": 1, "seed": 99},
+        "checkpoint_freq": 128,
+        "tensorboard": True,
     }
     cfg.update(over)
     return cfg
@@ -47,7 +54,7 @@ def test_log_gamma_action_endpoints_and_env_gamma():
     _, _, _, _, info = env.step(np.array([-1.0], np.float32))
     assert info["gamma"] == pytest.approx(GMIN, rel=1e-5)
     _, _, _, _, info = env.step(np.array([0.5], np.float32))
-    assert info["gamma"] == pytest.approx(GMIN ** 0.25, rel=1e-5)
+    assert info["gamma"] == pytest.approx(GMIN**0.25, rel=1e-5)
 
 
 def test_maneuver_mix_respects_probabilities():
@@ -95,13 +102,15 @@ def test_validation_set_disjoint_from_training_draws():
     (env i draws from default_rng(seed + i), see test_env); and the check can fail: a
     validation seed inside [seed, seed + n_envs) — refused by the config — would repeat the
     draws of training env 1."""
-    from flexbase_env.maneuver import random_maneuvers
     from flexbase.train.ppo import validation_maneuvers
+
+    from flexbase_env.maneuver import random_maneuvers
 
     cfg = load_config(REPO / "configs" / "train" / "ppo.yaml")
     n_draws = 200  # more random episodes than any training env plays in the checks below
-    train_draws = {m.d_m for i in range(cfg["n_envs"])
-                   for m in random_maneuvers(n_draws, cfg["seed"] + i)}
+    train_draws = {
+        m.d_m for i in range(cfg["n_envs"]) for m in random_maneuvers(n_draws, cfg["seed"] + i)
+    }
     val = [m for m in validation_maneuvers(cfg) if not isinstance(m, str)]
     assert len(val) == cfg["eval"]["n_random"] > 0
     assert not ({m.d_m for m in val} & train_draws)
@@ -118,25 +127,43 @@ def test_shipped_config_is_valid():
     assert set(cfg) == set(DEFAULTS)
 
 
-@pytest.mark.parametrize("data, match", [
-    ({"n_step": 64}, r"unknown key\(s\) \['n_step'\]; allowed keys are .*'n_steps'"),
-    ({"n_steps": "64"}, r"n_steps: expected an integer in \[2, inf\)"),
-    ({"gamma": 1.5}, r"gamma: must be a finite number in \[0.0, 1.0\]"),
-    ({"learning_rate": -1.0}, r"learning_rate: must be a finite number in \(0.0, inf"),
-    ({"learning_rate": "exp_3"}, r"learning_rate: expected a positive number or 'lin_<number>'"),
-    ({"env": {"lawz": "rw_de"}}, r"env: unknown key\(s\) \['lawz'\]; allowed keys are \[.*'law'"),
-    ({"env": {"law": "pid"}}, r"env.law: must be one of \['baseline'"),
-    ({"env": {"maneuver_mix": {"Q": 1}}}, r"env.maneuver_mix: unknown maneuver 'Q'"),
-    ({"env": {"gamma_min": 0}}, r"env.gamma_min: must be a finite number in \(0.0, 1.0\)"),
-    ({"env": {"overrides": {"dtt": 0.1}}}, r"env.overrides: env: unknown key\(s\) \['dtt'\]"),
-    ({"env": {"overrides": {"reward": {"speed_weight": -1}}}}, r"env.overrides: env.reward.speed_weight"),
-    ({"normalize": {"norm_obs": "yes"}}, r"normalize.norm_obs: expected true or false"),
-    ({"policy_kwargs": {"activation_fn": "gelu"}}, r"policy_kwargs.activation_fn: must be one of"),
-    ({"policy_kwargs": {"net_arch": [64, 0]}}, r"policy_kwargs.net_arch\[1\]"),
-    ({"eval": {"seed": 1}, "seed": 0, "n_envs": 4}, r"eval.seed: must lie outside"),
-    ({"batch_size": 4096, "n_steps": 64, "n_envs": 2}, r"batch_size: must be <= n_steps \* n_envs"),
-    ({"n_envs": True}, r"n_envs: expected an integer"),
-])
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        ({"n_step": 64}, r"unknown key\(s\) \['n_step'\]; allowed keys are .*'n_steps'"),
+        ({"n_steps": "64"}, r"n_steps: expected an integer in \[2, inf\)"),
+        ({"gamma": 1.5}, r"gamma: must be a finite number in \[0.0, 1.0\]"),
+        ({"learning_rate": -1.0}, r"learning_rate: must be a finite number in \(0.0, inf"),
+        (
+            {"learning_rate": "exp_3"},
+            r"learning_rate: expected a positive number or 'lin_<number>'",
+        ),
+        (
+            {"env": {"lawz": "rw_de"}},
+            r"env: unknown key\(s\) \['lawz'\]; allowed keys are \[.*'law'",
+        ),
+        ({"env": {"law": "pid"}}, r"env.law: must be one of \['baseline'"),
+        ({"env": {"maneuver_mix": {"Q": 1}}}, r"env.maneuver_mix: unknown maneuver 'Q'"),
+        ({"env": {"gamma_min": 0}}, r"env.gamma_min: must be a finite number in \(0.0, 1.0\)"),
+        ({"env": {"overrides": {"dtt": 0.1}}}, r"env.overrides: env: unknown key\(s\) \['dtt'\]"),
+        (
+            {"env": {"overrides": {"reward": {"speed_weight": -1}}}},
+            r"env.overrides: env.reward.speed_weight",
+        ),
+        ({"normalize": {"norm_obs": "yes"}}, r"normalize.norm_obs: expected true or false"),
+        (
+            {"policy_kwargs": {"activation_fn": "gelu"}},
+            r"policy_kwargs.activation_fn: must be one of",
+        ),
+        ({"policy_kwargs": {"net_arch": [64, 0]}}, r"policy_kwargs.net_arch\[1\]"),
+        ({"eval": {"seed": 1}, "seed": 0, "n_envs": 4}, r"eval.seed: must lie outside"),
+        (
+            {"batch_size": 4096, "n_steps": 64, "n_envs": 2},
+            r"batch_size: must be <= n_steps \* n_envs",
+        ),
+        ({"n_envs": True}, r"n_envs: expected an integer"),
+    ],
+)
 def test_config_validation_errors(data, match):
     with pytest.raises(ConfigError, match=match):
         validate_config(data)
@@ -162,9 +189,16 @@ def trained(tmp_path_factory):
 def test_training_saves_artefacts(trained):
     out, res = trained
     assert res["status"] == "completed" and res["num_timesteps"] >= 256
-    for name in ("model.zip", "vecnormalize.pkl", "config.yaml", "best_model.zip",
-                 "best_vecnormalize.pkl", "checkpoints/ppo_128_steps.zip",
-                 "checkpoints/ppo_vecnormalize_128_steps.pkl", "eval/evaluations.npz"):
+    for name in (
+        "model.zip",
+        "vecnormalize.pkl",
+        "config.yaml",
+        "best_model.zip",
+        "best_vecnormalize.pkl",
+        "checkpoints/ppo_128_steps.zip",
+        "checkpoints/ppo_vecnormalize_128_steps.pkl",
+        "eval/evaluations.npz",
+    ):
         assert (out / name).is_file(), name
     assert any((out / "tb").rglob("events.out.tfevents.*"))
     saved = yaml.safe_load((out / "config.yaml").read_text())
@@ -194,26 +228,35 @@ def test_ppo_supervisor_predicts_like_the_trained_model(trained):
     observations = np.asarray(observations)
     sup = PPOSupervisor.from_dir(out)
     assert sup.gamma_min == GMIN
-    expected = [action_to_gamma(model.predict(vn.normalize_obs(o), deterministic=True)[0], GMIN)[0]
-                for o in observations]
+    expected = [
+        action_to_gamma(model.predict(vn.normalize_obs(o), deterministic=True)[0], GMIN)[0]
+        for o in observations
+    ]
     got = [sup.predict(o, deterministic=True)[0][0] for o in observations]
     np.testing.assert_allclose(got, expected, rtol=1e-5)
     assert np.all((np.asarray(got) >= GMIN * (1 - 1e-6)) & (np.asarray(got) <= 1.0))
 
 
 def test_resume_continues_step_count(trained, tmp_path):
-    from stable_baselines3.common.vec_env import VecNormalize
-
     from flexbase.train.ppo import matching_vecnormalize, train
+    from stable_baselines3.common.vec_env import VecNormalize
 
     out, _ = trained
     ckpt = out / "checkpoints" / "ppo_128_steps.zip"
     vn_path = matching_vecnormalize(ckpt)
     assert vn_path.name == "ppo_vecnormalize_128_steps.pkl"
     count0 = VecNormalize.load(str(vn_path), _dummy_venv()).obs_rms.count
-    res = train(tiny_config(n_timesteps=384, eval={"freq": 0, "n_random": 0, "seed": 99},
-                            checkpoint_freq=0, tensorboard=False),
-                tmp_path, resume=ckpt, progress=False)
+    res = train(
+        tiny_config(
+            n_timesteps=384,
+            eval={"freq": 0, "n_random": 0, "seed": 99},
+            checkpoint_freq=0,
+            tensorboard=False,
+        ),
+        tmp_path,
+        resume=ckpt,
+        progress=False,
+    )
     assert res["start_timesteps"] == 128
     assert res["model"].num_timesteps > 128 and res["num_timesteps"] >= 384
     assert res["model"].get_vec_normalize_env().obs_rms.count > count0  # statistics continued
@@ -225,37 +268,61 @@ def test_resume_continues_step_count(trained, tmp_path):
 
 
 def _dummy_venv():
+    from flexbase.train.wrappers import LogGammaAction
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from flexbase.train.wrappers import LogGammaAction
     return DummyVecEnv([lambda: LogGammaAction(FlexBaseEnv())])
 
 
 def test_interrupt_saves_model(tmp_path, monkeypatch):
-    from stable_baselines3 import PPO
-
     from flexbase.train.ppo import train
+    from stable_baselines3 import PPO
 
     def boom(self, *a, **k):
         self.num_timesteps = 7
         raise KeyboardInterrupt
+
     monkeypatch.setattr(PPO, "learn", boom)
-    res = train(tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99}, tensorboard=False),
-                tmp_path, progress=False)
+    res = train(
+        tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99}, tensorboard=False),
+        tmp_path,
+        progress=False,
+    )
     assert res["status"] == "interrupted"
     assert (tmp_path / "model.zip").is_file() and (tmp_path / "vecnormalize.pkl").is_file()
-    assert yaml.safe_load((tmp_path / "config.yaml").read_text())["meta"]["result"]["status"] == "interrupted"
+    assert (
+        yaml.safe_load((tmp_path / "config.yaml").read_text())["meta"]["result"]["status"]
+        == "interrupted"
+    )
 
 
 def test_cli(tmp_path):
     from flexbase.train.cli import main
 
     cfg_path = tmp_path / "tiny.yaml"
-    cfg_path.write_text(yaml.safe_dump(tiny_config(eval={"freq": 0, "n_random": 0, "seed": 99},
-                                                   checkpoint_freq=0, tensorboard=False)))
+    cfg_path.write_text(
+        yaml.safe_dump(
+            tiny_config(
+                eval={"freq": 0, "n_random": 0, "seed": 99}, checkpoint_freq=0, tensorboard=False
+            )
+        )
+    )
     out = tmp_path / "run"
-    rc = main(["--config", str(cfg_path), "--out", str(out), "--seed", "11",
-               "--total-timesteps", "128", "--n-envs", "1", "--no-progress"])
+    rc = main(
+        [
+            "--config",
+            str(cfg_path),
+            "--out",
+            str(out),
+            "--seed",
+            "11",
+            "--total-timesteps",
+            "128",
+            "--n-envs",
+            "1",
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     saved = yaml.safe_load((out / "config.yaml").read_text())
     assert saved["seed"] == 11 and saved["n_envs"] == 1 and saved["n_timesteps"] == 128
@@ -263,8 +330,13 @@ def test_cli(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("n_stepz: 3\n")
     assert main(["--config", str(bad), "--out", str(tmp_path / "b"), "--no-progress"]) == 2
-    proc = subprocess.run([sys.executable, "-m", "flexbase.train", "--help"], capture_output=True, text=True,
-                          cwd=REPO, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "flexbase.train", "--help"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+    )
     assert proc.returncode == 0 and "--resume" in proc.stdout
 
 
@@ -280,15 +352,16 @@ def test_mix_allocation_shares():
 
 
 def test_log_gamma_vec_action_reaches_the_batched_env():
-    from flexbase_env.sb3 import FlexBaseSB3VecEnv
     from flexbase.train.wrappers import LogGammaVecAction
+
+    from flexbase_env.sb3 import FlexBaseSB3VecEnv
 
     venv = LogGammaVecAction(FlexBaseSB3VecEnv(2, maneuver=["T", "Y"]), GMIN)
     assert venv.action_space.low[0] == -1 and venv.action_space.high[0] == 1
     venv.reset()
     venv.step(np.array([[-1.0], [0.5]], np.float32))
     g = [e._diag[15] for e in venv.venv.venv.envs]  # D_GAMMA: the γ the kernel applied
-    np.testing.assert_allclose(g, [GMIN, GMIN ** 0.25], rtol=1e-6)
+    np.testing.assert_allclose(g, [GMIN, GMIN**0.25], rtol=1e-6)
 
 
 def test_speed_margin_moves_the_penalty_below_the_limit():
@@ -299,7 +372,8 @@ def test_speed_margin_moves_the_penalty_below_the_limit():
     w = np.array([0.95 * lim, 0.0, 0.0])  # under the limit, above 90 % of it
     assert env0.reward_fn(0.0, w, env0._thd_limit, 0)[1] == 0.0
     assert env1.reward_fn(0.0, w, env1._thd_limit, 0)[1] == pytest.approx(
-        -10.0 * (0.95 / 0.9 - 1.0) ** 2)
+        -10.0 * (0.95 / 0.9 - 1.0) ** 2
+    )
     with pytest.raises(ConfigError, match="speed_margin"):
         FlexBaseEnv(reward={"speed_margin": 1.0})
 
@@ -311,10 +385,17 @@ def test_batched_training_and_supervisor(algo, tmp_path):
     from flexbase.supervisors import make_supervisor
     from flexbase.train.ppo import train
 
-    cfg = tiny_config(algo=algo, vec_env="batched", n_envs=4, n_timesteps=256,
-                      eval={"freq": 128, "n_random": 1, "seed": 99}, checkpoint_freq=0,
-                      tensorboard=False, sac={"learning_starts": 64, "buffer_size": 1000},
-                      init_action=0.8)
+    cfg = tiny_config(
+        algo=algo,
+        vec_env="batched",
+        n_envs=4,
+        n_timesteps=256,
+        eval={"freq": 128, "n_random": 1, "seed": 99},
+        checkpoint_freq=0,
+        tensorboard=False,
+        sac={"learning_starts": 64, "buffer_size": 1000},
+        init_action=0.8,
+    )
     res = train(cfg, tmp_path / algo, progress=False)
     assert res["status"] == "completed" and res["num_timesteps"] >= 256
     # the validation runs (EvalCallback syncs the normalisation through the same wrappers)

@@ -16,18 +16,23 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from test_train import tiny_config  # noqa: E402
-
 from flexbase.train.cli import main  # noqa: E402
 from flexbase.train.ppo import train  # noqa: E402
+from test_train import tiny_config  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
 
 def _cfg(**over):
-    return tiny_config(**{"n_envs": 1, "n_timesteps": 128, "eval": {"freq": 64, "n_random": 0,
-                                                                    "seed": 99},
-                          "checkpoint_freq": 0, **over})
+    return tiny_config(
+        **{
+            "n_envs": 1,
+            "n_timesteps": 128,
+            "eval": {"freq": 64, "n_random": 0, "seed": 99},
+            "checkpoint_freq": 0,
+            **over,
+        }
+    )
 
 
 def _tb_steps(out: Path) -> list[int]:
@@ -98,8 +103,20 @@ def test_missing_resume_file_and_malformed_yaml_are_clean_errors(tmp_path, capsy
     cfg_path = tmp_path / "tiny.yaml"
     cfg_path.write_text(yaml.safe_dump(_cfg()))
     out = tmp_path / "run"
-    assert main(["--config", str(cfg_path), "--out", str(out), "--resume", "nosuch.zip",
-                 "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "--config",
+                str(cfg_path),
+                "--out",
+                str(out),
+                "--resume",
+                "nosuch.zip",
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "nosuch.zip" in err and "Traceback" not in err
     assert not out.exists()  # nothing written
@@ -109,20 +126,33 @@ def test_missing_resume_file_and_malformed_yaml_are_clean_errors(tmp_path, capsy
     err = capsys.readouterr().err
     assert "bad.yaml" in err and "Traceback" not in err
     for argv in (["--resume", "nosuch.zip"], ["--config", str(bad)]):
-        proc = subprocess.run([sys.executable, "-m", "flexbase.train", "--out", str(tmp_path / "c"),
-                               "--no-progress", *argv], capture_output=True, text=True,
-                              cwd=tmp_path, timeout=120)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "flexbase.train",
+                "--out",
+                str(tmp_path / "c"),
+                "--no-progress",
+                *argv,
+            ],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            timeout=120,
+        )
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
 
 
 def test_default_config_found_outside_the_repository(tmp_path):
-    from flexbase.train.cli import build_parser, _resolve_config_path
+    from flexbase.train.cli import _resolve_config_path, build_parser
 
     os.chdir(tmp_path)
     try:
         path = _resolve_config_path(build_parser().parse_args([]).config)
         assert path.is_file(), path
         from flexbase.train.config import load_config
+
         assert load_config(path)["n_timesteps"] > 0
     finally:
         os.chdir(REPO)

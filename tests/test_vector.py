@@ -19,8 +19,9 @@ SHORT = {"name": "short", "payload_mass": 800.0, "d_m": [-0.5, 0.1], "T_m": 0.5}
 
 
 def _sync(kwargs: list[dict], mode: AutoresetMode) -> SyncVectorEnv:
-    return SyncVectorEnv([functools.partial(gym.make, "FlexBase-v1", **kw) for kw in kwargs],
-                         autoreset_mode=mode)
+    return SyncVectorEnv(
+        [functools.partial(gym.make, "FlexBase-v1", **kw) for kw in kwargs], autoreset_mode=mode
+    )
 
 
 def _per_env(kwargs: list[dict]) -> dict:
@@ -31,7 +32,7 @@ def _per_env(kwargs: list[dict]) -> dict:
 def _assert_same(a, b, where: str) -> None:
     if isinstance(a, tuple):
         assert isinstance(b, tuple) and len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _assert_same(x, y, f"{where}[{i}]")
     elif isinstance(a, dict):
         assert isinstance(b, dict) and set(a) == set(b), (where, sorted(set(a) ^ set(b)))
@@ -39,22 +40,29 @@ def _assert_same(a, b, where: str) -> None:
             _assert_same(a[k], b[k], f"{where}.{k}")
     elif isinstance(a, np.ndarray) and a.dtype == object:
         assert isinstance(b, np.ndarray) and b.dtype == object and a.shape == b.shape, where
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
             if x is None or isinstance(x, str):
                 assert x == y, (where, i, x, y)
             else:
                 _assert_same(x, y, f"{where}[{i}]")
     else:
         a, b = np.asarray(a), np.asarray(b)
-        assert a.shape == b.shape and a.dtype == b.dtype, (where, a.shape, b.shape, a.dtype, b.dtype)
+        assert a.shape == b.shape and a.dtype == b.dtype, (
+            where,
+            a.shape,
+            b.shape,
+            a.dtype,
+            b.dtype,
+        )
         if a.dtype == np.bool_:
             np.testing.assert_array_equal(a, b, err_msg=where)
         else:
             np.testing.assert_allclose(a, b, err_msg=where, **TOL)
 
 
-def _compare(kwargs: list[dict], actions: np.ndarray, mode=AutoresetMode.NEXT_STEP, seed=0,
-             **vec_kw) -> dict:
+def _compare(
+    kwargs: list[dict], actions: np.ndarray, mode=AutoresetMode.NEXT_STEP, seed=0, **vec_kw
+) -> dict:
     """Step both vector envs with the same actions; assert every output equal. Returns counts of
     the episode ends seen (terminations, truncations, distinct steps with a termination)."""
     n = len(kwargs)
@@ -65,7 +73,9 @@ def _compare(kwargs: list[dict], actions: np.ndarray, mode=AutoresetMode.NEXT_ST
     for t, a in enumerate(actions):
         out_v = vec.step(a)
         out_r = ref.step(a)
-        for name, x, y in zip(("obs", "reward", "terminated", "truncated", "info"), out_v, out_r):
+        for name, x, y in zip(
+            ("obs", "reward", "terminated", "truncated", "info"), out_v, out_r, strict=True
+        ):
             _assert_same(x, y, f"step {t} {name}")
         if out_r[2].any():
             term_steps.add(t)
@@ -89,8 +99,10 @@ def test_every_law_and_weighting_equals_single_envs(mode):
     """All 15 law × weighting pairs in one batch (law and weighting per env), three maneuvers,
     random γ: episodes end by instability and by truncation at different steps, and reset."""
     maneuvers = ["T", "Y", SHORT]
-    kwargs = [{"law": law, "weighting": w, "maneuver": maneuvers[i % 3]}
-              for i, (law, w) in enumerate((lw, ww) for lw in LAWS for ww in WEIGHTINGS)]
+    kwargs = [
+        {"law": law, "weighting": w, "maneuver": maneuvers[i % 3]}
+        for i, (law, w) in enumerate((lw, ww) for lw in LAWS for ww in WEIGHTINGS)
+    ]
     actions = _random_gammas(np.random.default_rng(1), 260, len(kwargs))
     seen = _compare(kwargs, actions, mode)
     # the scenario exercises what it claims: several terminations at different steps, truncations
@@ -102,9 +114,14 @@ def test_random_maneuvers_seeded_per_env_and_reward_options():
     """maneuver='random' draws per env from its own generator (seed + i), across autoresets;
     baseline_subtract and reward weights per env."""
     n = 6
-    kwargs = [{"maneuver": "random", "duration_factor": 1.0 if i % 2 else 1.2,
-               "reward": {"baseline_subtract": bool(i % 2), "speed_weight": 1.0 + i}}
-              for i in range(n)]
+    kwargs = [
+        {
+            "maneuver": "random",
+            "duration_factor": 1.0 if i % 2 else 1.2,
+            "reward": {"baseline_subtract": bool(i % 2), "speed_weight": 1.0 + i},
+        }
+        for i in range(n)
+    ]
     g = np.random.default_rng(2).uniform(0.05, 1.0, (700, n, 1)).astype(np.float32)
     seen = _compare(kwargs, g, AutoresetMode.NEXT_STEP, seed=7)
     assert seen["truncations"] >= n, seen  # every env went through at least one new draw
@@ -113,11 +130,15 @@ def test_random_maneuvers_seeded_per_env_and_reward_options():
 def test_fidelity_options_per_env():
     """control_dt (dt = n·control_dt), the B⁺ metric and the payload inertia, per env."""
     heavy = {**SHORT, "payload_inertia": 300.0}
-    kwargs = [{"control_dt": cdt, "wrench_metric": wm, "modal_mass": mm, "maneuver": m}
-              for cdt, wm, mm, m in [(None, "joint", "structure", SHORT),
-                                     (0.005, "modal", "structure", heavy),
-                                     (0.0025, "modal", "coupled", "T"),
-                                     (0.005, "joint", "coupled", heavy)]]
+    kwargs = [
+        {"control_dt": cdt, "wrench_metric": wm, "modal_mass": mm, "maneuver": m}
+        for cdt, wm, mm, m in [
+            (None, "joint", "structure", SHORT),
+            (0.005, "modal", "structure", heavy),
+            (0.0025, "modal", "coupled", "T"),
+            (0.005, "joint", "coupled", heavy),
+        ]
+    ]
     g = _random_gammas(np.random.default_rng(5), 150, len(kwargs))
     seen = _compare(kwargs, g, AutoresetMode.NEXT_STEP, seed=1)
     assert seen["terminations"] + seen["truncations"] >= 2, seen
@@ -127,13 +148,15 @@ def test_parallel_kernel_and_disabled_autoreset_with_reset_mask():
     n = 4
     kwargs = [{"maneuver": SHORT, "law": law} for law in ("rw_de", "gpm", "mm1", "rpa_de")]
     ref = _sync(kwargs, AutoresetMode.DISABLED)
-    vec = FlexBaseVectorEnv(num_envs=n, autoreset_mode="Disabled", parallel=True, **_per_env(kwargs))
+    vec = FlexBaseVectorEnv(
+        num_envs=n, autoreset_mode="Disabled", parallel=True, **_per_env(kwargs)
+    )
     _assert_same(vec.reset(seed=3), ref.reset(seed=3), "reset")
     g = np.random.default_rng(4).uniform(0.0, 1.0, (n, 1)).astype(np.float32)
     resets = 0
     for t in range(250):
         out_v, out_r = vec.step(g), ref.step(g)
-        for x, y in zip(out_v, out_r):
+        for x, y in zip(out_v, out_r, strict=True):
             _assert_same(x, y, f"step {t}")
         ended = out_r[2] | out_r[3]
         if ended.any():
@@ -146,8 +169,13 @@ def test_parallel_kernel_and_disabled_autoreset_with_reset_mask():
 
 
 def test_make_vec_entry_point_spaces_and_render():
-    envs = gym.make_vec("FlexBase-v1", num_envs=3, vectorization_mode="vector_entry_point",
-                        render_mode="rgb_array", maneuver="Y")
+    envs = gym.make_vec(
+        "FlexBase-v1",
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        render_mode="rgb_array",
+        maneuver="Y",
+    )
     assert isinstance(envs.unwrapped, FlexBaseVectorEnv)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert envs.action_space.shape == (3, 1) and envs.observation_space.shape == (3, 19)

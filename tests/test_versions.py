@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
-from flexbase_env.config import V0_ENV_SETTINGS, ConfigError, EnvConfig, load_env_config
+from flexbase_env.config import ConfigError, EnvConfig, load_env_config
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.vector import FlexBaseVectorEnv
 
@@ -37,7 +37,7 @@ def _episode(env, gammas, seed=0):
 
 def _identical(a, b):
     assert len(a) == len(b)
-    for (oa, ra, ia), (ob, rb, ib) in zip(a, b):
+    for (oa, ra, ia), (ob, rb, ib) in zip(a, b, strict=True):
         assert np.array_equal(oa, ob) and ra == rb
         assert np.array_equal(ia["q"], ib["q"]) and np.array_equal(ia["qd"], ib["qd"])
 
@@ -67,7 +67,12 @@ def test_v1_defaults_are_the_thesis_profile():
     assert load_env_config(None, **load_profile("v0").env) == EnvConfig(**OLD)
     cfg = EnvConfig()
     assert (cfg.wrench_metric, cfg.modal_mass, cfg.control_dt, cfg.substeps, cfg.dt) == (
-        "modal", "structure", 0.001, 1, 0.01)
+        "modal",
+        "structure",
+        0.001,
+        1,
+        0.01,
+    )
     assert cfg.control_periods_per_step == 10
 
 
@@ -99,8 +104,9 @@ def test_make_vec_of_each_version_equals_its_single_env(env_id):
 def _make_vec(env_id):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
-        return gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point",
-                            maneuver="Y", law="gpm")
+        return gym.make_vec(
+            env_id, num_envs=2, vectorization_mode="vector_entry_point", maneuver="Y", law="gpm"
+        )
 
 
 @pytest.mark.parametrize("dt", [0.0015, 0.0005, 0.0125])

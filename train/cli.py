@@ -21,20 +21,37 @@ from flexbase_env.config import ConfigError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="flexbase-train", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--config", default="ppo",
-                   help="training YAML (default: %(default)s, the configs/train/ppo.yaml shipped "
-                        "with the package; a bare name is looked up under configs/train/)")
-    p.add_argument("--out", default=None, help="output directory (default: runs/<config stem>_s<seed>)")
+    p = argparse.ArgumentParser(
+        prog="flexbase-train",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--config",
+        default="ppo",
+        help="training YAML (default: %(default)s, the configs/train/ppo.yaml shipped "
+        "with the package; a bare name is looked up under configs/train/)",
+    )
+    p.add_argument(
+        "--out", default=None, help="output directory (default: runs/<config stem>_s<seed>)"
+    )
     p.add_argument("--seed", type=int, default=None, help="override the config's seed")
-    p.add_argument("--total-timesteps", type=int, default=None, help="override n_timesteps (total budget)")
+    p.add_argument(
+        "--total-timesteps", type=int, default=None, help="override n_timesteps (total budget)"
+    )
     p.add_argument("--n-envs", type=int, default=None, help="override n_envs")
-    p.add_argument("--resume", default=None, metavar="CHECKPOINT.zip",
-                   help="continue from a saved model; its VecNormalize pickle is found beside it")
-    p.add_argument("--overwrite", action="store_true",
-                   help="delete the contents of an existing --out first (without it, or "
-                        "--resume, a non-empty --out is refused)")
+    p.add_argument(
+        "--resume",
+        default=None,
+        metavar="CHECKPOINT.zip",
+        help="continue from a saved model; its VecNormalize pickle is found beside it",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="delete the contents of an existing --out first (without it, or "
+        "--resume, a non-empty --out is refused)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar (tests, CI)")
     p.add_argument("-v", "--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     return p
@@ -63,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
 
     cfg_path = _resolve_config_path(args.config)
     try:
-        cfg = load_config(cfg_path, seed=args.seed, n_timesteps=args.total_timesteps,
-                          n_envs=args.n_envs)
+        cfg = load_config(
+            cfg_path, seed=args.seed, n_timesteps=args.total_timesteps, n_envs=args.n_envs
+        )
     except ConfigError as exc:
         print(f"flexbase-train: config error: {exc}", file=sys.stderr)
         return 2
@@ -72,13 +90,22 @@ def main(argv: list[str] | None = None) -> int:
     argv_list = sys.argv[1:] if argv is None else list(argv)
     command = "flexbase-train " + " ".join(shlex.quote(a) for a in argv_list)
     try:
-        res = train(cfg, out, resume=args.resume, progress=not args.no_progress, command=command,
-                    verbose=args.verbose, overwrite=args.overwrite)
+        res = train(
+            cfg,
+            out,
+            resume=args.resume,
+            progress=not args.no_progress,
+            command=command,
+            verbose=args.verbose,
+            overwrite=args.overwrite,
+        )
     except SetupError as exc:
         print(f"flexbase-train: {exc}", file=sys.stderr)
         return 2
-    print(f"flexbase-train: {res['status']} at {res['num_timesteps']} steps in "
-          f"{res['wall_time_s']:.0f} s; saved {out}/model.zip, vecnormalize.pkl, config.yaml")
+    print(
+        f"flexbase-train: {res['status']} at {res['num_timesteps']} steps in "
+        f"{res['wall_time_s']:.0f} s; saved {out}/model.zip, vecnormalize.pkl, config.yaml"
+    )
     return 130 if res["status"] == "interrupted" else 0
 
 

@@ -39,7 +39,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
+
+from flexbase.supervisors.gamma_map import GAMMA_MIN
+from flexbase.supervisors.ppo import ALGOS
 
 from flexbase_env.config import (
     LAWS,
@@ -53,9 +56,6 @@ from flexbase_env.config import (
     to_dict,
 )
 from flexbase_env.maneuver import load_random_config
-from flexbase.supervisors.gamma_map import GAMMA_MIN
-
-from flexbase.supervisors.ppo import ALGOS
 
 from .wrappers import check_maneuver_mix
 
@@ -73,8 +73,9 @@ def _schedule(path: str, v: Any) -> float | str:
         try:
             x = float(v[4:])
         except ValueError:
-            raise ConfigError(f"{path}: expected a positive number or 'lin_<number>', "
-                              f"got {v!r}") from None
+            raise ConfigError(
+                f"{path}: expected a positive number or 'lin_<number>', got {v!r}"
+            ) from None
         number(path, x, 0.0, lo_open=True)
         return v
     return number(path, v, 0.0, lo_open=True)
@@ -82,7 +83,9 @@ def _schedule(path: str, v: Any) -> float | str:
 
 def _layers(path: str, x: Any) -> list[int]:
     if isinstance(x, (str, bytes)) or not isinstance(x, (list, tuple)) or not x:
-        raise ConfigError(f"{path}: expected a non-empty list of layer sizes (integers >= 1), got {x!r}")
+        raise ConfigError(
+            f"{path}: expected a non-empty list of layer sizes (integers >= 1), got {x!r}"
+        )
     out = []
     for i, n in enumerate(x):
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 4096:
@@ -120,8 +123,9 @@ def _random_maneuver(path: str, v: Any) -> dict | None:
 class TrainEnvConfig:
     law: str = setting("rw_de", choices=LAWS)
     weighting: str = setting("W1", choices=WEIGHTINGS)
-    maneuver_mix: Any = setting(default_factory=lambda: {"T": 0.25, "Y": 0.25, "random": 0.5},
-                                check=check_maneuver_mix)
+    maneuver_mix: Any = setting(
+        default_factory=lambda: {"T": 0.25, "Y": 0.25, "random": 0.5}, check=check_maneuver_mix
+    )
     gamma_min: float = setting(GAMMA_MIN, 0.0, 1.0, lo_open=True, hi_open=True)
     overrides: Any = setting(default_factory=dict, check=_overrides)
     random_maneuver: Any = setting(None, check=_random_maneuver)
@@ -178,7 +182,7 @@ class TrainConfig:
     n_timesteps: int = setting(300_000, 1)
     policy: str = setting("MlpPolicy", choices=POLICIES)
     policy_kwargs: PolicyKwargsConfig = setting(default_factory=PolicyKwargsConfig)
-    init_action: Optional[float] = setting(None, -1.0, 1.0)
+    init_action: float | None = setting(None, -1.0, 1.0)
     learning_rate: Any = setting(3.0e-4, check=_schedule)
     n_steps: int = setting(1024, 2)
     batch_size: int = setting(256, 2)
@@ -202,13 +206,15 @@ class TrainConfig:
         if self.batch_size > self.n_steps * self.n_envs:
             raise ConfigError(
                 f"batch_size: must be <= n_steps * n_envs ({self.n_steps * self.n_envs}), "
-                f"got {self.batch_size}")
+                f"got {self.batch_size}"
+            )
         seed, n_envs, eval_seed = self.seed, self.n_envs, self.eval.seed
         if seed <= eval_seed < seed + n_envs:
             raise ConfigError(
                 f"eval.seed: must lie outside the training env seeds [seed, seed + n_envs) = "
                 f"[{seed}, {seed + n_envs}) so that the validation maneuvers are not training "
-                f"draws, got {eval_seed}")
+                f"draws, got {eval_seed}"
+            )
 
 
 #: the defaults as a plain dict (derived from :class:`TrainConfig`, not a second copy)

@@ -29,20 +29,19 @@ import re
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from flexbase.supervisors.policy_dir import PolicyDir
+from flexbase.supervisors.ppo import algo_class
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
 from flexbase_env.config import to_dict, write_yaml
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
-
-from flexbase.supervisors.policy_dir import PolicyDir
-
-from flexbase.supervisors.ppo import algo_class
 
 from .config import validate_config
 from .wrappers import LogGammaAction, LogGammaVecAction, ManeuverCycle, ManeuverMix, mix_allocation
@@ -66,7 +65,11 @@ def validation_maneuvers(cfg: dict) -> list:
     """T, Y and ``eval.n_random`` random maneuvers drawn with ``eval.seed`` (``random:N`` of
     :func:`flexbase_env.maneuver.random_set`, as the evaluation draws them)."""
     ev = cfg["eval"]
-    rnd = random_set(ev["n_random"], ev["seed"], cfg["env"].get("random_maneuver")) if ev["n_random"] else []
+    rnd = (
+        random_set(ev["n_random"], ev["seed"], cfg["env"].get("random_maneuver"))
+        if ev["n_random"]
+        else []
+    )
     return ["T", "Y"] + rnd
 
 
@@ -78,6 +81,7 @@ def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:
         env = ManeuverMix(env, cfg["env"]["maneuver_mix"], seed=cfg["seed"] + rank)
         env = LogGammaAction(env, cfg["env"]["gamma_min"])
         return Monitor(env)
+
     return _init
 
 
@@ -91,8 +95,10 @@ def make_train_vec_env(cfg: dict):
         from flexbase_env.sb3 import FlexBaseSB3VecEnv
 
         mans = mix_allocation(cfg["env"]["maneuver_mix"], cfg["n_envs"])
-        venv = LogGammaVecAction(VecMonitor(FlexBaseSB3VecEnv(
-            cfg["n_envs"], maneuver=mans, **env_kwargs(cfg))), cfg["env"]["gamma_min"])
+        venv = LogGammaVecAction(
+            VecMonitor(FlexBaseSB3VecEnv(cfg["n_envs"], maneuver=mans, **env_kwargs(cfg))),
+            cfg["env"]["gamma_min"],
+        )
         venv.seed(cfg["seed"])
         venv.action_space.seed(cfg["seed"])
         return venv
@@ -121,13 +127,20 @@ def make_eval_vec_env(cfg: dict, maneuvers: list):
             return env
         env = LogGammaAction(env, cfg["env"]["gamma_min"])
         return Monitor(env)
+
     venv = DummyVecEnv([_init])
     if batched:  # the training env's wrapper chain, so that EvalCallback can sync VecNormalize
         venv = LogGammaVecAction(VecMonitor(venv), cfg["env"]["gamma_min"])
     n = cfg["normalize"]
     if n["norm_obs"] or n["norm_reward"]:
-        venv = VecNormalize(venv, training=False, norm_obs=n["norm_obs"], norm_reward=False,
-                            clip_obs=n["clip_obs"], gamma=cfg["gamma"])
+        venv = VecNormalize(
+            venv,
+            training=False,
+            norm_obs=n["norm_obs"],
+            norm_reward=False,
+            clip_obs=n["clip_obs"],
+            gamma=cfg["gamma"],
+        )
     return venv
 
 
@@ -170,9 +183,13 @@ def _versions() -> dict:
     import stable_baselines3
     import torch
 
-    return {"python": platform.python_version(), "stable_baselines3": str(stable_baselines3.__version__),
-            "torch": str(torch.__version__), "gymnasium": str(gym.__version__),
-            "numpy": str(np.__version__)}
+    return {
+        "python": platform.python_version(),
+        "stable_baselines3": str(stable_baselines3.__version__),
+        "torch": str(torch.__version__),
+        "gymnasium": str(gym.__version__),
+        "numpy": str(np.__version__),
+    }
 
 
 class SetupError(Exception):
@@ -195,8 +212,10 @@ class OptionsError(SetupError, ValueError):
 def check_out(out: Path, resume: Path | None, overwrite: bool) -> None:
     """Refuse to mix two runs in one folder (module docstring); with ``overwrite`` empty it."""
     if resume is not None and overwrite:
-        raise OptionsError("--resume and --overwrite exclude each other (a resume continues the "
-                         "run in --out, --overwrite deletes it)")
+        raise OptionsError(
+            "--resume and --overwrite exclude each other (a resume continues the "
+            "run in --out, --overwrite deletes it)"
+        )
     if not out.exists():
         return
     if not out.is_dir():
@@ -206,8 +225,10 @@ def check_out(out: Path, resume: Path | None, overwrite: bool) -> None:
         return
     if not overwrite:
         shown = ", ".join(content[:6]) + (", ..." if len(content) > 6 else "")
-        raise OutExistsError(f"--out {out} already holds a run ({shown}); pass --resume "
-                              f"<checkpoint.zip> to continue it or --overwrite to replace it")
+        raise OutExistsError(
+            f"--out {out} already holds a run ({shown}); pass --resume "
+            f"<checkpoint.zip> to continue it or --overwrite to replace it"
+        )
     for p in out.iterdir():
         shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
 
@@ -268,8 +289,16 @@ def write_config(path: Path, cfg: dict, meta: dict) -> None:
     write_yaml(path, {**copy.deepcopy(cfg), "meta": meta})
 
 
-def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progress: bool = True,
-          command: str | None = None, verbose: int = 0, overwrite: bool = False) -> dict:
+def train(
+    cfg: dict,
+    out: str | Path,
+    *,
+    resume: str | Path | None = None,
+    progress: bool = True,
+    command: str | None = None,
+    verbose: int = 0,
+    overwrite: bool = False,
+) -> dict:
     """Train PPO with the (validated) config ``cfg`` into ``out``; returns a summary dict.
 
     ``cfg["n_timesteps"]`` is the TOTAL step budget: on ``resume`` the run continues from the
@@ -278,8 +307,12 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
     """
     import torch
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import (BaseCallback, CallbackList, CheckpointCallback,
-                                                    EvalCallback)
+    from stable_baselines3.common.callbacks import (
+        BaseCallback,
+        CallbackList,
+        CheckpointCallback,
+        EvalCallback,
+    )
     from stable_baselines3.common.vec_env import VecNormalize
 
     cfg = validate_config(cfg)
@@ -294,11 +327,16 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         torch.set_num_threads(cfg["torch_threads"])
     n_envs = cfg["n_envs"]
 
-    meta = {"command": command or " ".join(sys.argv), "seed": cfg["seed"],
-            "gamma_min": cfg["env"]["gamma_min"], "resume": str(resume) if resume else None,
-            "out": str(out), "versions": _versions(),
-            "env_config": to_dict(FlexBaseEnv(**env_kwargs(cfg)).config),
-            "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    meta = {
+        "command": command or " ".join(sys.argv),
+        "seed": cfg["seed"],
+        "gamma_min": cfg["env"]["gamma_min"],
+        "resume": str(resume) if resume else None,
+        "out": str(out),
+        "versions": _versions(),
+        "env_config": to_dict(FlexBaseEnv(**env_kwargs(cfg)).config),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }
     run = PolicyDir(out)
     write_config(run.config, cfg, meta)
 
@@ -308,53 +346,94 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
             venv = VecNormalize.load(str(vn_path), venv)
             venv.training = True
             venv.norm_reward = norm["norm_reward"]
-        model = algo_class(cfg["algo"]).load(str(resume), env=venv, device=cfg["device"],
-                         tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None)
+        model = algo_class(cfg["algo"]).load(
+            str(resume),
+            env=venv,
+            device=cfg["device"],
+            tensorboard_log=str(out / "tb") if cfg["tensorboard"] else None,
+        )
         model.set_random_seed(cfg["seed"])
     else:
         if use_norm:
-            venv = VecNormalize(venv, norm_obs=norm["norm_obs"], norm_reward=norm["norm_reward"],
-                                clip_obs=norm["clip_obs"], clip_reward=norm["clip_reward"],
-                                gamma=cfg["gamma"])
+            venv = VecNormalize(
+                venv,
+                norm_obs=norm["norm_obs"],
+                norm_reward=norm["norm_reward"],
+                clip_obs=norm["clip_obs"],
+                clip_reward=norm["clip_reward"],
+                gamma=cfg["gamma"],
+            )
         tb = str(out / "tb") if cfg["tensorboard"] else None
         if cfg["algo"] == "sac":
             sc = cfg["sac"]
             pk = policy_kwargs(cfg)
             pk.pop("ortho_init", None)  # PPO's ActorCriticPolicy only
-            model = SAC(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
-                        buffer_size=sc["buffer_size"], learning_starts=sc["learning_starts"],
-                        batch_size=cfg["batch_size"], tau=sc["tau"], gamma=cfg["gamma"],
-                        train_freq=sc["train_freq"], gradient_steps=sc["gradient_steps"],
-                        ent_coef=sc["ent_coef"], target_entropy=sc["target_entropy"],
-                        policy_kwargs=pk, seed=cfg["seed"], device=cfg["device"],
-                        tensorboard_log=tb, verbose=verbose)
+            model = SAC(
+                cfg["policy"],
+                venv,
+                learning_rate=_schedule(cfg["learning_rate"]),
+                buffer_size=sc["buffer_size"],
+                learning_starts=sc["learning_starts"],
+                batch_size=cfg["batch_size"],
+                tau=sc["tau"],
+                gamma=cfg["gamma"],
+                train_freq=sc["train_freq"],
+                gradient_steps=sc["gradient_steps"],
+                ent_coef=sc["ent_coef"],
+                target_entropy=sc["target_entropy"],
+                policy_kwargs=pk,
+                seed=cfg["seed"],
+                device=cfg["device"],
+                tensorboard_log=tb,
+                verbose=verbose,
+            )
         else:
-            model = PPO(cfg["policy"], venv, learning_rate=_schedule(cfg["learning_rate"]),
-                        n_steps=cfg["n_steps"], batch_size=cfg["batch_size"],
-                        n_epochs=cfg["n_epochs"], gamma=cfg["gamma"], gae_lambda=cfg["gae_lambda"],
-                        clip_range=_schedule(cfg["clip_range"]), ent_coef=cfg["ent_coef"],
-                        vf_coef=cfg["vf_coef"], max_grad_norm=cfg["max_grad_norm"],
-                        policy_kwargs=policy_kwargs(cfg), seed=cfg["seed"], device=cfg["device"],
-                        tensorboard_log=tb, verbose=verbose)
+            model = PPO(
+                cfg["policy"],
+                venv,
+                learning_rate=_schedule(cfg["learning_rate"]),
+                n_steps=cfg["n_steps"],
+                batch_size=cfg["batch_size"],
+                n_epochs=cfg["n_epochs"],
+                gamma=cfg["gamma"],
+                gae_lambda=cfg["gae_lambda"],
+                clip_range=_schedule(cfg["clip_range"]),
+                ent_coef=cfg["ent_coef"],
+                vf_coef=cfg["vf_coef"],
+                max_grad_norm=cfg["max_grad_norm"],
+                policy_kwargs=policy_kwargs(cfg),
+                seed=cfg["seed"],
+                device=cfg["device"],
+                tensorboard_log=tb,
+                verbose=verbose,
+            )
         if cfg["init_action"] is not None:
             # start the policy's mean action at init_action (a = 0 is γ = sqrt(γ_min), which
             # is unstable on T): the action layer's weights are small at init, so the initial
             # mean is ~ this bias (SAC squashes the mean by tanh: its bias is atanh(a0))
             with torch.no_grad():
                 if cfg["algo"] == "sac":
-                    model.actor.mu.bias.fill_(float(np.arctanh(np.clip(cfg["init_action"],
-                                                                       -0.999, 0.999))))
+                    model.actor.mu.bias.fill_(
+                        float(np.arctanh(np.clip(cfg["init_action"], -0.999, 0.999)))
+                    )
                 else:
                     model.policy.action_net.bias.fill_(float(cfg["init_action"]))
     start_steps = int(model.num_timesteps)
 
     callbacks: list = []
     if cfg["checkpoint_freq"] > 0:
-        callbacks.append(CheckpointCallback(
-            save_freq=max(cfg["checkpoint_freq"] // n_envs, 1), save_path=str(out / "checkpoints"),
-            name_prefix=CHECKPOINT_PREFIX, save_vecnormalize=True, verbose=verbose))
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(cfg["checkpoint_freq"] // n_envs, 1),
+                save_path=str(out / "checkpoints"),
+                name_prefix=CHECKPOINT_PREFIX,
+                save_vecnormalize=True,
+                verbose=verbose,
+            )
+        )
     eval_env = None
     if cfg["eval"]["freq"] > 0:
+
         class _SaveBestNorm(BaseCallback):
             def _on_step(self) -> bool:
                 vn = self.model.get_vec_normalize_env()
@@ -367,10 +446,15 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         val = validation_maneuvers(cfg)
         eval_env = make_eval_vec_env(cfg, val)
         eval_cb = EvalCallback(
-            eval_env, n_eval_episodes=len(val), eval_freq=max(cfg["eval"]["freq"] // n_envs, 1),
-            best_model_save_path=str(out), log_path=str(out / "eval"),
-            deterministic=cfg["eval"]["deterministic"], callback_on_new_best=_SaveBestNorm(),
-            verbose=verbose)
+            eval_env,
+            n_eval_episodes=len(val),
+            eval_freq=max(cfg["eval"]["freq"] // n_envs, 1),
+            best_model_save_path=str(out),
+            log_path=str(out / "eval"),
+            deterministic=cfg["eval"]["deterministic"],
+            callback_on_new_best=_SaveBestNorm(),
+            verbose=verbose,
+        )
         if resume is not None:
             restore_evaluations(eval_cb, out / "eval" / "evaluations.npz", start_steps)
         callbacks.append(eval_cb)
@@ -382,9 +466,13 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
     status = "completed"
     try:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                        reset_num_timesteps=resume is None, progress_bar=progress,
-                        tb_log_name=cfg["algo"].upper())
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(callbacks),
+                reset_num_timesteps=resume is None,
+                progress_bar=progress,
+                tb_log_name=cfg["algo"].upper(),
+            )
     except KeyboardInterrupt:
         status = "interrupted"
     except BaseException:
@@ -395,9 +483,13 @@ def train(cfg: dict, out: str | Path, *, resume: str | Path | None = None, progr
         model.save(str(run.model))
         if use_norm:
             model.get_vec_normalize_env().save(str(run.vecnormalize))
-        meta["result"] = {"status": status, "num_timesteps": int(model.num_timesteps),
-                          "start_timesteps": start_steps, "wall_time_s": round(wall, 1),
-                          "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        meta["result"] = {
+            "status": status,
+            "num_timesteps": int(model.num_timesteps),
+            "start_timesteps": start_steps,
+            "wall_time_s": round(wall, 1),
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
         write_config(run.config, cfg, meta)
         venv.close()
         if eval_env is not None:

@@ -7,11 +7,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from flexbase.supervisors.gamma_map import GAMMA_MIN, action_to_gamma
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from flexbase_env.config import ConfigError, number
-from flexbase.supervisors.gamma_map import GAMMA_MIN, SAFE_GAMMA_CENTER, action_to_gamma
 
 #: second entropy word of the mix rng, so it is never the env's own ``default_rng(seed)``
 MIX_SEED_TAG = 0x4D4958  # "MIX"
@@ -23,12 +23,16 @@ def check_maneuver_mix(path: str, mix: Any) -> dict[str, float]:
     not all zero (ConfigError naming ``path`` otherwise). Used by the training config and by
     :class:`ManeuverMix`."""
     if not isinstance(mix, Mapping) or not mix:
-        raise ConfigError(f"{path}: expected a non-empty mapping of {list(MANEUVER_NAMES)} to "
-                          f"probabilities, got {mix!r}")
+        raise ConfigError(
+            f"{path}: expected a non-empty mapping of {list(MANEUVER_NAMES)} to "
+            f"probabilities, got {mix!r}"
+        )
     out = {}
     for k, p in mix.items():
         if k not in MANEUVER_NAMES:
-            raise ConfigError(f"{path}: unknown maneuver {k!r}; allowed keys are {list(MANEUVER_NAMES)}")
+            raise ConfigError(
+                f"{path}: unknown maneuver {k!r}; allowed keys are {list(MANEUVER_NAMES)}"
+            )
         out[k] = number(f"{path}.{k}", p, 0.0)
     if sum(out.values()) <= 0:
         raise ConfigError(f"{path}: probabilities must not all be zero, got {dict(mix)!r}")
@@ -42,8 +46,9 @@ class LogGammaAction(gym.ActionWrapper):
     Gaussian policy (mean a = 0) then plays γ_c. ``gamma_center=SAFE_GAMMA_CENTER`` is the
     recommended setting for training from scratch (README "Train your own agent")."""
 
-    def __init__(self, env: gym.Env, gamma_min: float = GAMMA_MIN,
-                 gamma_center: float | None = None) -> None:
+    def __init__(
+        self, env: gym.Env, gamma_min: float = GAMMA_MIN, gamma_center: float | None = None
+    ) -> None:
         super().__init__(env)
         action_to_gamma(0.0, gamma_min, gamma_center)  # validates gamma_min and gamma_center
         self.gamma_min = float(gamma_min)
@@ -90,7 +95,7 @@ def mix_allocation(mix: Mapping[str, float], n_envs: int) -> list[str]:
         counts[int(np.argmax(counts))] -= 1
     while counts.sum() < n_envs:
         counts[int(np.argmax(raw - counts))] += 1
-    return [n for n, c in zip(names, counts) for _ in range(c)]
+    return [n for n, c in zip(names, counts, strict=True) for _ in range(c)]
 
 
 class ManeuverMix(gym.Wrapper):
