@@ -1,4 +1,4 @@
-"""Table VI as evidence about the unknown initial pose (issue 6 §5).
+"""Table VI as evidence about the unknown initial pose.
 
 For each seeded feasible pose of the robustness scan (``flexbase.evaluate.reproduce.scan_poses``, same
 seed and ranges) run the 32 fuzzy points of Table VI's grid on trajectory Y (RW-DE; Table V's

@@ -1,4 +1,4 @@
-"""The harness under hostile use (issue 8 §4): cached run JSONs are checked against the requested
+"""The harness under hostile use: cached run JSONs are checked against the requested
 spec and version (recomputed on any mismatch); workers exit when the parent dies; the output
 folder shows only this run's products; an unwritable --out and bad supervisor names are refused
 before any run; random:N shows progress while it is resolved."""

@@ -1,4 +1,4 @@
-"""Policy directories that would load silently and misbehave (issue 8 §2): a config saying
+"""Policy directories that would load silently and misbehave: a config saying
 ``norm_obs: true`` without the VecNormalize file, a corrupt pickle, and running a policy on a
 law/weighting it was not trained on."""
 

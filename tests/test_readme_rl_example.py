@@ -1,4 +1,4 @@
-"""README "Train your own agent" (issue 8 §5): the ten-line SB3 example, run as written (a few
+"""README "Train your own agent": the ten-line SB3 example, run as written (a few
 thousand PPO steps), gives a deterministic policy that completes an episode on T; and the
 centred log-γ map it relies on (a = 0 → γ_c, end points γ_min and 1, inverse)."""
 

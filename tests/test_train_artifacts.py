@@ -1,4 +1,4 @@
-"""Training folders are never corrupted (issue 8 §1): a resume continues the evaluation history
+"""Training folders are never corrupted: a resume continues the evaluation history
 and the best score, ``evaluations.npz`` is appended, TensorBoard gets no duplicate steps; an
 existing ``--out`` is refused without ``--resume``/``--overwrite``; clean errors (rc 2) for a
 missing resume file and malformed YAML; the default config ships with the package."""

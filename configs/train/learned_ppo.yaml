@@ -1,4 +1,4 @@
-# The PPO recipe tried in issue 10 (RW-DE, W1) on the native batched env. NOT shipped: it loses to
+# The learned-supervisor PPO recipe tried (docs/LEARNED.md; RW-DE, W1) on the native batched env. NOT shipped: it loses to
 # the shipped ppo policy on the test set (README "Oracle and learned supervisors", docs/LEARNED.md).
 #   flexbase-train --config configs/train/learned_ppo.yaml --out runs/learned_ppo --seed 200
 algo: ppo

@@ -1,4 +1,4 @@
-# SAC beside the PPO recipe of issue 10, same env, reward and batched envs (did not learn in 150k
+# SAC beside the learned-supervisor PPO recipe (docs/LEARNED.md), same env, reward and batched envs (did not learn in 150k
 # steps: README "Oracle and learned supervisors").
 #   flexbase-train --config configs/train/learned_sac.yaml --out runs/learned_sac --seed 0
 algo: sac
