@@ -11,7 +11,8 @@ import argparse
 import time
 
 from flexbase.supervisors import load_supervisor_config, parse_supervisor_config
-from flexbase.supervisors.oracle import OracleProblem, OracleSettings, solve
+from flexbase.supervisors.oracle import OracleProblem, solve
+from flexbase.supervisors.registry import oracle_settings
 
 import flexbase_env  # noqa: F401
 from flexbase_env.maneuver import resolve_maneuvers
@@ -25,13 +26,7 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="also write the Markdown table here")
     args = ap.parse_args()
     cfg = parse_supervisor_config(load_supervisor_config("oracle"))
-    settings = OracleSettings(
-        segments=cfg.segments,
-        budget=cfg.budget,
-        popsize=cfg.popsize,
-        sigma0=cfg.sigma0,
-        seed=cfg.seed,
-    )
+    settings = oracle_settings(cfg)
     mans = resolve_maneuvers(args.maneuvers, args.seed)
     order = list(reversed(mans)) if args.reverse else mans
     rows = {}

@@ -210,6 +210,19 @@ def make_supervisor(spec: str | Mapping[str, Any] | Supervisor, **overrides: Any
     return build_supervisor(parse_supervisor_config(data, where))
 
 
+def oracle_settings(cfg: OracleConfig):
+    """The :class:`~flexbase.supervisors.oracle.OracleSettings` of an oracle config."""
+    from .oracle import OracleSettings
+
+    return OracleSettings(
+        segments=cfg.segments,
+        budget=cfg.budget,
+        popsize=cfg.popsize,
+        sigma0=cfg.sigma0,
+        seed=cfg.seed,
+    )
+
+
 def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
     """The supervisor of a validated config."""
     if isinstance(cfg, FixedConfig):
@@ -224,16 +237,9 @@ def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
             return FuzzySupervisor.from_case(cfg.case, **extra)
         return FuzzySupervisor(cfg.b, cfg.d, **extra)
     if isinstance(cfg, OracleConfig):
-        from .oracle import OracleSettings, OracleSupervisor
+        from .oracle import OracleSupervisor
 
-        settings = OracleSettings(
-            segments=cfg.segments,
-            budget=cfg.budget,
-            popsize=cfg.popsize,
-            sigma0=cfg.sigma0,
-            seed=cfg.seed,
-        )
-        return OracleSupervisor(settings, cfg.cache_dir)
+        return OracleSupervisor(oracle_settings(cfg), cfg.cache_dir)
     return _build_ppo(cfg)
 
 
