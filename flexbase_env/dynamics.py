@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from .params import P_D, P_G, P_GM, P_K, P_LEN, P_MU, P_QNOM, N
+from .trig import sincos
 
 _JIT = dict(cache=True, nogil=True, fastmath=False)
 
@@ -38,8 +39,7 @@ def _trig_into(q, c, s):
     phi = 0.0
     for a in range(N):
         phi += q[a]
-        c[a] = np.cos(phi)
-        s[a] = np.sin(phi)
+        s[a], c[a] = sincos(phi)
 
 
 @njit(**_JIT)

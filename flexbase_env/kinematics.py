@@ -4,7 +4,7 @@
 x_e = Σ_i a_i e(ψ_i), ψ_i = θ1 + … + θi, depends on θ only. J = ∂x_e/∂θ (2x3),
 J̇θ̇ = −Σ_i a_i e(ψ_i) ψ̇_i², and the unit null-space vector S ∝ J_row1 × J_row2.
 Pseudo-inverses are built from the SVD of J, obtained in closed form from the 2x2
-eigen-decomposition of J Jᵀ.
+eigen-decomposition of J Jᵀ. Sines and cosines come from :func:`flexbase_env.trig.sincos`.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from .params import P_LEN
+from .trig import sincos
 
 _JIT = dict(cache=True, nogil=True)
 
@@ -25,8 +26,9 @@ def ee_relative(prm, theta):
     for i in range(3):
         psi += theta[i]
         a = prm[P_LEN + 2 + i]
-        x[0] += a * np.cos(psi)
-        x[1] += a * np.sin(psi)
+        sn, cs = sincos(psi)
+        x[0] += a * cs
+        x[1] += a * sn
     return x
 
 
@@ -42,8 +44,9 @@ def _links(prm, theta, thetad):
         psi += theta[i]
         psid += thetad[i]
         a = prm[P_LEN + 2 + i]
-        ca[i] = a * np.cos(psi)
-        sa[i] = a * np.sin(psi)
+        sn, cs = sincos(psi)
+        ca[i] = a * cs
+        sa[i] = a * sn
         w[i] = psid
     return ca, sa, w
 
@@ -110,9 +113,15 @@ def pinv_2x3(J, rtol, Jp):
     disc = np.sqrt(0.25 * (a - d) * (a - d) + b * b)
     l1 = half_tr + disc
     l2 = max(half_tr - disc, 0.0)
-    # eigenvector of the largest eigenvalue (Jacobi rotation angle)
-    ang = 0.5 * np.arctan2(2.0 * b, a - d)
-    u1x, u1y = np.cos(ang), np.sin(ang)
+    # eigenvector of the largest eigenvalue: (l1 - d, b) and (b, l1 - a) both are; take the
+    # better conditioned one (the e1 axis where J Jᵀ is a multiple of the identity)
+    first = a >= d
+    vx = (l1 - d) if first else b
+    vy = b if first else (l1 - a)
+    vn = np.sqrt(vx * vx + vy * vy)
+    has = vn > 0.0
+    u1x = vx / vn if has else 1.0
+    u1y = vy / vn if has else 0.0
     u2x, u2y = -u1y, u1x
     s1 = np.sqrt(l1)
     s2 = np.sqrt(l2)

@@ -5,7 +5,9 @@ with the env's own compiled step (:func:`flexbase_env.simulator.step`), and retu
 the harness scores a run by: the time-integrated base energy Σ_k E_f,k · dt (the
 ``Ef_integral`` of :func:`flexbase_env.metrics.episode_metrics`), the peak robot joint speed
 (the ends of every control period) and the status (instability ends the episode, as in the env).
-The rows are spread over numba's threads.
+The rows run through the structure-of-arrays kernel (:func:`flexbase_env.batch_kernel.
+run_schedules_soa`, bit-identical to :func:`run_schedules`, the scalar reference), in blocks
+spread over numba's threads.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .batch_kernel import run_schedules_soa
 from .params import D_EF, D_THD_PEAK, N_DIAG, P_DT, P_NCTRL
 from .simulator import OK, step
 
@@ -29,7 +32,8 @@ def run_schedule(prm, x0, gammas, hard_limit, sigma_tol):
     for k in range(gammas.shape[0]):
         st = step(prm, x, k, gammas[k], hard_limit, sigma_tol, diag)
         ef += diag[D_EF]
-        peak = max(peak, diag[D_THD_PEAK])
+        v = diag[D_THD_PEAK]
+        peak = v if v > peak else peak
         if st != OK:
             return ef * dt, peak, st, k + 1
     return ef * dt, peak, OK, gammas.shape[0]
@@ -62,7 +66,7 @@ def evaluate_schedules(
         "status": np.zeros(n, np.int64),
         "steps": np.zeros(n, np.int64),
     }
-    run_schedules(
+    run_schedules_soa(
         prm,
         np.asarray(x0, np.float64),
         g,

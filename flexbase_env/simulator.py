@@ -14,7 +14,7 @@ one implementation of the physics.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from . import observation as O
 from .dynamics import (
@@ -59,6 +59,7 @@ from .params import (
     P_XREL0,
     N,
 )
+from .trig import sincos
 
 # status codes returned by step / run_episode
 OK, SPEED_LIMIT, NON_FINITE, SINGULAR = 0, 1, 2, 3
@@ -87,7 +88,7 @@ def command(prm, t, xdd):
     """Commanded end-effector acceleration in {X0}, eq. (126); zero after T_m."""
     Tm = prm[P_TM]
     if t < Tm:
-        a = 2.0 * np.pi / (Tm * Tm) * np.sin(2.0 * np.pi * t / Tm)
+        a = 2.0 * np.pi / (Tm * Tm) * sincos(2.0 * np.pi * t / Tm)[0]
     else:
         a = 0.0
     xdd[0] = a * prm[P_DM]
@@ -98,7 +99,7 @@ def command(prm, t, xdd):
 def desired_relative(prm, t, xd):
     """Desired end-effector position in {X0}: the double integral of eq. (126)."""
     s = min(t / prm[P_TM], 1.0)
-    f = s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi)
+    f = s - sincos(2.0 * np.pi * s)[0] / (2.0 * np.pi)
     xd[0] = prm[P_XREL0] + f * prm[P_DM]
     xd[1] = prm[P_XREL0 + 1] + f * prm[P_DM + 1]
 
@@ -126,8 +127,7 @@ def _measure(prm, x, t, diag):
     desired_relative(prm, t, xd)
     xr = ee_relative(prm, q[2:])
     diag[D_ERR_REL] = np.sqrt((xr[0] - xd[0]) ** 2 + (xr[1] - xd[1]) ** 2)
-    c0 = np.cos(prm[P_PHI0NOM])
-    s0 = np.sin(prm[P_PHI0NOM])
+    s0, c0 = sincos(prm[P_PHI0NOM])
     xdes0 = prm[P_X0NOM] + c0 * xd[0] - s0 * xd[1]
     xdes1 = prm[P_X0NOM + 1] + s0 * xd[0] + c0 * xd[1]
     P = joint_positions(prm, q)
@@ -246,7 +246,8 @@ def step(prm, x, k, gamma, hard_limit, sigma_tol, diag):
         j += 1
         tausq += diag[D_TAU] ** 2 + diag[D_TAU + 1] ** 2 + diag[D_TAU + 2] ** 2
         for i in range(3):
-            peak = max(peak, abs(x[N + 2 + i]))
+            v = abs(x[N + 2 + i])
+            peak = v if v > peak else peak
         if st != OK:
             break
     diag[D_TAUSQ] = tausq / max(j, 1)
@@ -259,7 +260,7 @@ def advance(prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef
     """One ``FlexBase-v1`` step: :func:`step` from sample k, then, on a non-finite state, restore
     the last finite state and its readings (keeping what is finite of this step), then the
     observation. x_prev, diag_prev receive the state and diagnostics before the step. Returns
-    the status. The single env and the batched kernels below both call this."""
+    the status. The single env calls this; :func:`advance_batch` loops it over rows."""
     for i in range(2 * N):
         x_prev[i] = x[i]
     for i in range(N_DIAG):
@@ -305,32 +306,9 @@ def advance_batch(
     prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
 ):
     """:func:`advance` for every env i with ``active[i]`` (rows of the arrays; k[i] += 1);
-    status[i] = its status (OK for inactive envs)."""
+    status[i] = its status (OK for inactive envs). The scalar reference of the vector env's
+    kernel :func:`flexbase_env.batch_kernel.advance_soa` (bit-identical results)."""
     for i in range(x.shape[0]):
-        _advance_row(
-            i,
-            prm,
-            x,
-            x_prev,
-            diag,
-            diag_prev,
-            k,
-            gamma,
-            hard_limit,
-            sigma_tol,
-            ef_ref,
-            obs,
-            active,
-            status,
-        )
-
-
-@njit(cache=True, nogil=True, parallel=True)
-def advance_batch_parallel(
-    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
-):
-    """:func:`advance_batch` with the envs spread over numba's threads (``prange``)."""
-    for i in prange(x.shape[0]):
         _advance_row(
             i,
             prm,

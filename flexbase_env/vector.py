@@ -4,9 +4,10 @@ compiled kernel call per step.
     envs = gymnasium.make_vec("FlexBase-v1", num_envs=256, vectorization_mode="vector_entry_point",
                               law=["rw_de", "gpm"] * 128, maneuver="random")
 
-The physics is the single env's: the batched kernel :func:`flexbase_env.simulator.advance_batch`
-loops over the rows of the state array calling :func:`~flexbase_env.simulator.advance`, the very
-function :meth:`FlexBaseEnv.step` calls. Episode set-up (maneuver, its random draw, the model,
+The physics is the single env's, bit for bit: the structure-of-arrays kernel
+:func:`flexbase_env.batch_kernel.advance_soa` performs the operations of
+:func:`flexbase_env.simulator.advance` (the function :meth:`FlexBaseEnv.step` calls) for all rows
+at once, vectorised across envs. Episode set-up (maneuver, its random draw, the model,
 the parameter vector, the baseline normalisation) is done by one :class:`FlexBaseEnv` per row
 whose state buffers are rows of the batch arrays, so resets are the single env's too. Rewards
 and the ``info`` arrays are computed for the whole batch with numpy.
@@ -21,6 +22,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import observation as O
+from .batch_kernel import advance_soa, advance_soa_parallel
 from .env import FlexBaseEnv
 from .params import (
     D_BNORM,
@@ -35,7 +37,7 @@ from .params import (
     N_DIAG,
     N_PARAMS,
 )
-from .simulator import STATUS_NAMES, advance_batch, advance_batch_parallel
+from .simulator import STATUS_NAMES
 from .task import reward_terms
 
 _NAMES = np.array([STATUS_NAMES[i] for i in range(len(STATUS_NAMES))], dtype=object)
@@ -59,8 +61,8 @@ class FlexBaseVectorEnv(VectorEnv):
     - ``info``: a dict of arrays with a boolean mask ``_key`` per key, as ``SyncVectorEnv``
       builds it from the single envs' infos.
     - ``render()``: the frame of env 0 (``render_mode="rgb_array"``).
-    - ``parallel``: spread the envs over numba's threads (``prange``); pays off only on idle
-      cores (see ``benchmarks/bench_vector.py``).
+    - ``parallel``: spread the blocks of 128 envs over numba's threads (``prange``); pays off
+      from N > 128 on idle cores (see ``benchmarks/bench_vector.py``).
     """
 
     metadata = {
@@ -99,7 +101,7 @@ class FlexBaseVectorEnv(VectorEnv):
             ) from None
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
-        self._kernel = advance_batch_parallel if parallel else advance_batch
+        self._kernel = advance_soa_parallel if parallel else advance_soa
         args = dict(
             maneuver=maneuver,
             law=law,
