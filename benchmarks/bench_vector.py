@@ -1,6 +1,7 @@
-"""Benchmark of the batched ``FlexBase-v0`` vector env. A script that prints numbers::
+"""Benchmark of the batched FlexBase vector env. A script that prints numbers::
 
-    python benchmarks/bench_vector.py [--sizes 1 16 256 1024 4096] [--repeats 3] [--no-ppo]
+    python benchmarks/bench_vector.py [--env FlexBase-v0|FlexBase-v1] [--sizes 1 16 256 1024 4096]
+        [--repeats 3] [--no-ppo]
 
 In one run, interleaved so that the machine's load affects all alike:
 
@@ -10,7 +11,7 @@ In one run, interleaved so that the machine's load affects all alike:
    threads), of Gymnasium's native ``CartPole-v1`` vector env at the same N, and of the single
    ``FlexBase-v0`` through ``gymnasium.make``; best and median over the repeats;
 2. where the time of one batched step goes: the compiled kernel alone
-   (:func:`flexbase_env.simulator.advance_batch`) against the whole ``step``;
+   (:func:`flexbase_env.batch_kernel.advance_soa`) against the whole ``step``;
 3. SB3 PPO training fps (``model.learn``, rollout + update, default hyper-parameters but
    ``n_steps`` = 2048 / N) on :class:`flexbase_env.sb3.FlexBaseSB3VecEnv` and on
    ``DummyVecEnv`` / ``SubprocVecEnv`` of single envs, N = 16 and 64.
@@ -38,19 +39,19 @@ def _vector_rate(envs, action, steps: int, min_s: float = 0.0) -> float:
     return done * envs.num_envs / (time.perf_counter() - t0)
 
 
-def step_rates(sizes, repeats: int, env_steps: int, min_s: float) -> dict:
+def step_rates(env_id: str, sizes, repeats: int, env_steps: int, min_s: float) -> dict:
     """steps/s per (name, N); every case is warmed up, then timed ``repeats`` times (vector
     envs: at least 5 steps and ``min_s`` seconds; the single env: ``env_steps`` steps)."""
     import gymnasium as gym
 
     import flexbase_env  # noqa: F401
 
-    single = _Timed("FlexBase-v0", [0.5], 2000)  # the single env, as bench_env.py times it
+    single = _Timed(env_id, [0.5], 2000)  # the single env, as bench_env.py times it
     cases = {}
     for n in sizes:
-        fb = gym.make_vec("FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point")
+        fb = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
         fbp = gym.make_vec(
-            "FlexBase-v0", num_envs=n, vectorization_mode="vector_entry_point", parallel=True
+            env_id, num_envs=n, vectorization_mode="vector_entry_point", parallel=True
         )
         cp = gym.make_vec("CartPole-v1", num_envs=n, vectorization_mode="vector_entry_point")
         for name, e, act in (
@@ -72,8 +73,6 @@ def step_rates(sizes, repeats: int, env_steps: int, min_s: float) -> dict:
 
 def kernel_share(envs, steps: int) -> tuple[float, float]:
     """(µs per env-step in the compiled kernel, µs per env-step of the whole ``step``)."""
-    from flexbase_env.simulator import advance_batch
-
     v = envs.unwrapped
     n = v.num_envs
     act = np.full((n, 1), 0.5, np.float32)
@@ -81,7 +80,7 @@ def kernel_share(envs, steps: int) -> tuple[float, float]:
     active = np.ones(n, bool)
     t0 = time.perf_counter()
     for _ in range(steps):
-        advance_batch(
+        v._kernel(
             v._prm,
             v._x,
             v._x_prev,
@@ -106,7 +105,7 @@ def kernel_share(envs, steps: int) -> tuple[float, float]:
     return kern, whole
 
 
-def ppo_fps(n: int, kind: str, timesteps: int) -> float:
+def ppo_fps(env_id: str, n: int, kind: str, timesteps: int) -> float:
     import functools
 
     import gymnasium as gym
@@ -114,12 +113,13 @@ def ppo_fps(n: int, kind: str, timesteps: int) -> float:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     import flexbase_env  # noqa: F401
+    from flexbase_env import V0_ENV_SETTINGS
     from flexbase_env.sb3 import FlexBaseSB3VecEnv
 
     if kind == "adapter":
-        venv = FlexBaseSB3VecEnv(n)
+        venv = FlexBaseSB3VecEnv(n, **(dict(V0_ENV_SETTINGS) if env_id == "FlexBase-v0" else {}))
     else:
-        fns = [functools.partial(gym.make, "FlexBase-v0") for _ in range(n)]
+        fns = [functools.partial(gym.make, env_id) for _ in range(n)]
         venv = DummyVecEnv(fns) if kind == "dummy" else SubprocVecEnv(fns, start_method="fork")
     model = PPO(
         "MlpPolicy", venv, n_steps=max(1, 2048 // n), batch_size=64, seed=0, device="cpu", verbose=0
@@ -139,6 +139,7 @@ def fmt(r: list[float]) -> str:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="FlexBase-v0", choices=["FlexBase-v0", "FlexBase-v1"])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument(
@@ -159,10 +160,10 @@ def main(argv=None) -> None:
         f"gymnasium {gym.__version__}; {platform.machine()}, {os.cpu_count()} CPUs visible, "
         f"numba threads {numba.get_num_threads()}; load average {os.getloadavg()[0]:.2f}"
     )
-    rates, cases = step_rates(args.sizes, args.repeats, args.env_steps, args.min_seconds)
+    rates, cases = step_rates(args.env, args.sizes, args.repeats, args.env_steps, args.min_seconds)
     single = rates[("single", 1)]
     print(
-        f"\nsteps/s (best, median of {args.repeats}); single FlexBase-v0 via gymnasium.make: "
+        f"\nsteps/s (best, median of {args.repeats}); single {args.env} via gymnasium.make: "
         f"{fmt(single)}",
         flush=True,
     )
@@ -185,7 +186,7 @@ def main(argv=None) -> None:
     kern, whole = kernel_share(cases[("flexbase", n_k)][0], max(20, 5 * args.env_steps // n_k))
     print(
         f"\nN = {n_k}: {whole:.2f} µs per env-step in step(), of which {kern:.2f} µs in the "
-        f"compiled kernel advance_batch ({100 * kern / whole:.0f} %)"
+        f"compiled kernel advance_soa ({100 * kern / whole:.0f} %)"
     )
     if args.no_ppo:
         print("\nPPO: skipped (--no-ppo)")
@@ -197,7 +198,7 @@ def main(argv=None) -> None:
     for n in (16, 64):
         line = []
         for kind in ("adapter", "dummy", "subproc"):
-            line.append(f"{kind} {ppo_fps(n, kind, args.ppo_timesteps):>8,.0f}")
+            line.append(f"{kind} {ppo_fps(args.env, n, kind, args.ppo_timesteps):>8,.0f}")
         print(f"  N = {n:>3}: " + "   ".join(line), flush=True)
 
 
