@@ -20,6 +20,7 @@ from flexbase_env.observation import OBS_DIM
 
 from .base import Supervisor
 from .gamma_map import GAMMA_MAPPINGS, GAMMA_MIN, action_to_gamma
+from .obs_features import ObsFeatureState, feature_dim
 from .policy_dir import PolicyDir
 
 GammaMapping = str | Callable[[np.ndarray], np.ndarray]
@@ -58,6 +59,9 @@ class PPOSupervisor(Supervisor):
         trained_sampling: ``{"wrench_metric", "control_period"}`` of the training env, if known
             (:meth:`from_dir` reads ``meta.env_config``; a config without the keys was trained
             on FlexBase-v0's joint metric and control_dt = dt): running on others warns.
+        obs_features: the extra observation features the policy was trained with
+            (:mod:`flexbase.supervisors.obs_features`; :meth:`from_dir` reads
+            ``env.obs_features`` of ``config.yaml``), computed here from the env's observation.
     """
 
     def __init__(
@@ -70,8 +74,12 @@ class PPOSupervisor(Supervisor):
         trained_on: tuple[str | None, str | None] | None = None,
         algo: str = "ppo",
         trained_sampling: dict | None = None,
+        obs_features: list[str] | tuple[str, ...] = (),
     ) -> None:
         model_path = Path(model_path)
+        self._features = ObsFeatureState(list(obs_features)) if obs_features else None
+        self.obs_features = list(obs_features)
+        dim = feature_dim(self.obs_features)
         if not model_path.is_file():
             raise FileNotFoundError(f"PPO model file not found: {model_path}")
         self.algo = algo
@@ -83,15 +91,20 @@ class PPOSupervisor(Supervisor):
                 f"({type(exc).__name__}: {exc})"
             ) from exc
         shape = self.model.observation_space.shape
-        if shape != (OBS_DIM,):
-            raise ValueError(f"model observation space must have shape ({OBS_DIM},); got {shape}")
+        if shape != (dim,):
+            raise ValueError(
+                f"model observation space must have shape ({dim},) (OBS_DIM {OBS_DIM} + "
+                f"obs_features {self.obs_features}); got {shape}"
+            )
         if self.model.action_space.shape != (1,):
             raise ValueError(
                 f"model action space must have shape (1,); got {self.model.action_space.shape}"
             )
         self.model_path = model_path
         self.vecnormalize_path = Path(vecnormalize_path) if vecnormalize_path is not None else None
-        self._norm = self._load_norm(self.vecnormalize_path) if self.vecnormalize_path else None
+        self._norm = (
+            self._load_norm(self.vecnormalize_path, dim) if self.vecnormalize_path else None
+        )
         self.gamma_min = float(gamma_min)
         self.gamma_center = None if gamma_center is None else float(gamma_center)
         self._map = self._make_mapping(gamma_mapping, self.gamma_min, self.gamma_center)
@@ -118,7 +131,7 @@ class PPOSupervisor(Supervisor):
         )
 
     @staticmethod
-    def _load_norm(path: Path) -> dict[str, Any] | None:
+    def _load_norm(path: Path, dim: int = OBS_DIM) -> dict[str, Any] | None:
         if not path.is_file():
             raise FileNotFoundError(f"VecNormalize file not found: {path}")
         try:
@@ -135,8 +148,8 @@ class PPOSupervisor(Supervisor):
                 f"VecNormalize file {path} could not be read as VecNormalize "
                 f"statistics ({type(exc).__name__}: {exc})"
             ) from exc
-        if mean.shape != (OBS_DIM,):
-            raise ValueError(f"VecNormalize obs_rms must have shape ({OBS_DIM},); got {mean.shape}")
+        if mean.shape != (dim,):
+            raise ValueError(f"VecNormalize obs_rms must have shape ({dim},); got {mean.shape}")
         return {"mean": mean, "std": np.sqrt(var + eps), "clip": clip}
 
     @classmethod
@@ -170,7 +183,10 @@ class PPOSupervisor(Supervisor):
         if files.config is not None:
             from flexbase_env.config import read_yaml
 
-            kwargs.setdefault("algo", read_yaml(files.config, "training config").get("algo", "ppo"))
+            cfg = read_yaml(files.config, "training config")
+            kwargs.setdefault("algo", cfg.get("algo", "ppo"))
+            env = cfg.get("env") if isinstance(cfg.get("env"), dict) else {}
+            kwargs.setdefault("obs_features", env.get("obs_features") or ())
         return cls(files.model, **kwargs)
 
     def check_env(self, env: Any) -> None:
@@ -219,7 +235,17 @@ class PPOSupervisor(Supervisor):
             obs = np.clip((obs - n["mean"]) / n["std"], -n["clip"], n["clip"])
         return obs.astype(np.float32)
 
+    def reset(self) -> None:
+        if self._features is not None:
+            self._features.reset()
+
+    def _reset_envs(self, indices: np.ndarray) -> None:
+        if self._features is not None:
+            self._features.reset(indices)
+
     def _gamma(self, obs: np.ndarray) -> np.ndarray:
+        if self._features is not None:
+            obs = self._features(obs)
         action, _ = self.model.predict(self.normalize(obs), deterministic=True)
         return np.asarray(self._map(np.asarray(action, dtype=np.float64).reshape(-1)))
 

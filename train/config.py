@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from flexbase.supervisors.gamma_map import GAMMA_MIN
+from flexbase.supervisors.obs_features import check_obs_features
 from flexbase.supervisors.ppo import ALGOS
 
 from flexbase_env.config import (
@@ -129,6 +130,8 @@ class TrainEnvConfig:
     gamma_min: float = setting(GAMMA_MIN, 0.0, 1.0, lo_open=True, hi_open=True)
     overrides: Any = setting(default_factory=dict, check=_overrides)
     random_maneuver: Any = setting(None, check=_random_maneuver)
+    #: extra observation features (flexbase.supervisors.obs_features), e.g. [intensity]
+    obs_features: Any = setting(default_factory=list, check=check_obs_features)
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,11 @@ class TrainConfig:
             raise ConfigError(
                 f"batch_size: must be <= n_steps * n_envs ({self.n_steps * self.n_envs}), "
                 f"got {self.batch_size}"
+            )
+        if self.env.obs_features and self.vec_env == "batched":
+            raise ConfigError(
+                "env.obs_features: not supported with vec_env: batched (use dummy or subproc), "
+                f"got {self.env.obs_features}"
             )
         seed, n_envs, eval_seed = self.seed, self.n_envs, self.eval.seed
         if seed <= eval_seed < seed + n_envs:

@@ -44,7 +44,14 @@ from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
 
 from .config import validate_config
-from .wrappers import LogGammaAction, LogGammaVecAction, ManeuverCycle, ManeuverMix, mix_allocation
+from .wrappers import (
+    LogGammaAction,
+    LogGammaVecAction,
+    ManeuverCycle,
+    ManeuverMix,
+    ObsFeatures,
+    mix_allocation,
+)
 
 CHECKPOINT_PREFIX = "ppo"
 
@@ -79,6 +86,8 @@ def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:
     def _init() -> gym.Env:
         env = FlexBaseEnv(maneuver="T", **env_kwargs(cfg))
         env = ManeuverMix(env, cfg["env"]["maneuver_mix"], seed=cfg["seed"] + rank)
+        if cfg["env"]["obs_features"]:
+            env = ObsFeatures(env, cfg["env"]["obs_features"])
         env = LogGammaAction(env, cfg["env"]["gamma_min"])
         return Monitor(env)
 
@@ -125,6 +134,8 @@ def make_eval_vec_env(cfg: dict, maneuvers: list):
         env = ManeuverCycle(env, maneuvers)
         if batched:
             return env
+        if cfg["env"]["obs_features"]:
+            env = ObsFeatures(env, cfg["env"]["obs_features"])
         env = LogGammaAction(env, cfg["env"]["gamma_min"])
         return Monitor(env)
 

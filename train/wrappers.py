@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from flexbase.supervisors.gamma_map import GAMMA_MIN, action_to_gamma
+from flexbase.supervisors.obs_features import ObsFeatureState, feature_dim
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
@@ -157,3 +158,31 @@ class ManeuverCycle(gym.Wrapper):
             opts["maneuver"] = self.maneuvers[self._i % len(self.maneuvers)]
             self._i += 1
         return self.env.reset(seed=seed, options=opts)
+
+
+class ObsFeatures(gym.Wrapper):
+    """Append the observation features ``features`` (:mod:`flexbase.supervisors.obs_features`)
+    to every observation, as :class:`~flexbase.supervisors.ppo.PPOSupervisor` does at run time
+    (the running maxima restart at every reset)."""
+
+    def __init__(self, env: gym.Env, features: Sequence[str]) -> None:
+        super().__init__(env)
+        self._state = ObsFeatureState(features, 1)
+        n = feature_dim(self._state.features)
+        low = np.full(n, -np.inf, np.float32)
+        high = np.full(n, np.inf, np.float32)
+        base = env.observation_space
+        low[: base.shape[0]], high[: base.shape[0]] = base.low, base.high
+        self.observation_space = spaces.Box(low, high, (n,), np.float32)
+
+    def _augment(self, obs) -> np.ndarray:
+        return self._state(np.asarray(obs)[None, :])[0].astype(np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._state.reset()
+        return self._augment(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._augment(obs), reward, terminated, truncated, info

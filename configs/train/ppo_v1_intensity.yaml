@@ -1,0 +1,39 @@
+# The v1 PPO recipe (configs/train/ppo_v1.yaml) plus the observation features "intensity"
+# (flexbase.supervisors.obs_features: log10 of |xdd_cmd|, |thetad|, |pd| now and their running
+# maxima since the episode start), aimed at the low-energy maneuvers on which the policy keeps
+# gamma too high: the raw, normalised observation hardly separates maneuvers whose base energy
+# differs by orders of magnitude (docs/LEARNED.md, v1).
+#   flexbase-train --config configs/train/ppo_v1_intensity.yaml --out runs/ppo_v1i_s0 --seed 0
+algo: ppo
+env:
+  law: rw_de
+  weighting: W1
+  maneuver_mix: {T: 0.25, Y: 0.25, random: 0.5}   # per-episode maneuver probabilities
+  gamma_min: 1.0e-5          # action a in [-1, 1] -> gamma = gamma_min ** ((1 - a) / 2)
+  overrides:                 # any EnvConfig key; none of the v1 settings is overridden
+    reward: {speed_weight: 100.0, baseline_subtract: true}
+  random_maneuver: null
+  obs_features: [intensity]
+n_envs: 4
+vec_env: dummy
+n_timesteps: 1000000
+policy: MlpPolicy
+policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.5, ortho_init: true}
+init_action: 0.8             # initial gamma = 1e-5**0.1 = 0.32
+learning_rate: lin_1.0e-4
+n_steps: 2048                # per env; 4 x 2048 = 8192 steps per update
+batch_size: 256
+gamma: 0.995
+gae_lambda: 0.98
+ent_coef: 0.0
+vf_coef: 0.5
+max_grad_norm: 0.5
+clip_range: 0.2
+n_epochs: 10
+normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0}
+seed: 0
+eval: {freq: 25000, n_random: 16, seed: 1000, deterministic: true}   # validation: T, Y + 16 of seed 1000 (v1 env)
+checkpoint_freq: 100000
+tensorboard: false
+torch_threads: 1
+device: cpu
