@@ -154,3 +154,34 @@ def test_training_with_obs_features_and_supervisor(tmp_path):
         g, _ = sup.predict(obs, episode_start=np.array([k == 0]))
         assert g[0] == pytest.approx(action_to_gamma(float(a[0]), gmin), rel=1e-5)
         obs, *_ = env.step(g)
+
+
+def test_validation_returns_match_the_eval_callback(tmp_path):
+    """train.ppo.validation_returns of the best model equals EvalCallback's best mean validation
+    return (SB3's own evaluation loop), here with the observation features."""
+    from flexbase.supervisors.ppo import PPOSupervisor
+    from flexbase.train.ppo import train, validation_returns
+
+    cfg = validate_config(
+        {
+            "env": {"maneuver_mix": {"Y": 1.0}, "obs_features": ["intensity"]},
+            "n_envs": 1,
+            "n_timesteps": 128,
+            "n_steps": 64,
+            "batch_size": 32,
+            "n_epochs": 1,
+            "policy_kwargs": {"net_arch": [8]},
+            "init_action": 0.4,
+            "seed": 5,
+            "eval": {"freq": 64, "n_random": 1, "seed": 99},
+            "checkpoint_freq": 0,
+            "tensorboard": False,
+        }
+    )
+    train(cfg, tmp_path / "run", progress=False)
+    ev = np.load(tmp_path / "run" / "eval" / "evaluations.npz")
+    best = float(np.max(ev["results"].mean(axis=1)))
+    sup = PPOSupervisor.from_dir(tmp_path / "run", prefer_best=True)
+    rets = validation_returns(sup, cfg)
+    assert len(rets) == 3  # T, Y and one random maneuver
+    assert np.mean(rets) == pytest.approx(best, rel=1e-5, abs=1e-6)

@@ -80,6 +80,25 @@ def validation_maneuvers(cfg: dict) -> list:
     return ["T", "Y"] + rnd
 
 
+def validation_returns(supervisor, cfg: dict) -> list[float]:
+    """The return of ``supervisor`` (deterministic) on each validation maneuver of ``cfg``
+    (:func:`validation_maneuvers`), on the config's env and reward: what EvalCallback measures
+    in training, for any supervisor (e.g. a policy trained on other env settings)."""
+    env = FlexBaseEnv(maneuver="T", **env_kwargs(cfg))
+    out = []
+    for m in validation_maneuvers(cfg):
+        obs, _ = env.reset(options={"maneuver": m})
+        if hasattr(supervisor, "reset"):
+            supervisor.reset()
+        total, start, done = 0.0, True, False
+        while not done:
+            gamma, _ = supervisor.predict(obs, episode_start=np.array([start]))
+            obs, r, terminated, truncated, _ = env.step(gamma)
+            total, start, done = total + float(r), False, terminated or truncated
+        out.append(total)
+    return out
+
+
 def make_train_env_fn(cfg: dict, rank: int) -> Callable[[], gym.Env]:
     from stable_baselines3.common.monitor import Monitor
 

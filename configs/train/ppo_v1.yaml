@@ -17,7 +17,9 @@ vec_env: dummy
 n_timesteps: 1000000
 policy: MlpPolicy
 policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.5, ortho_init: true}
-init_action: 0.8             # initial gamma = 1e-5**0.1 = 0.32
+init_action: 0.4             # initial gamma = 1e-5**0.3 = 0.032, between the strongest fixed
+                             # gammas on v1 (1e-2, 5e-2); 0.8 (gamma 0.32, the v0 recipe) hardly
+                             # moved in 1M steps on v1 (docs/LEARNED.md)
 learning_rate: lin_1.0e-4
 n_steps: 2048                # per env; 4 x 2048 = 8192 steps per update
 batch_size: 256

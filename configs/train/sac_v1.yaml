@@ -17,7 +17,7 @@ vec_env: batched
 n_timesteps: 150000
 policy: MlpPolicy
 policy_kwargs: {net_arch: [64, 64], activation_fn: relu, log_std_init: -2.5}
-init_action: 0.8             # actor mean bias atanh(0.8): initial gamma = 0.32
+init_action: 0.4             # actor mean bias atanh(0.4): initial gamma = 0.032 (as ppo_v1.yaml)
 learning_rate: 3.0e-4
 batch_size: 256
 gamma: 0.995
