@@ -18,6 +18,7 @@ from flexbase.supervisors.obs_features import (  # noqa: E402
 )
 from flexbase.train.config import load_config, validate_config  # noqa: E402
 from flexbase.train.wrappers import ObsFeatures  # noqa: E402
+from test_train import tiny_config  # noqa: E402
 
 from flexbase_env.config import V0_ENV_SETTINGS, ConfigError  # noqa: E402
 from flexbase_env.env import FlexBaseEnv  # noqa: E402
@@ -30,6 +31,20 @@ def _obs(xdd=(0.0, 0.0), thd=(0.0, 0.0, 0.0), pd=(0.0, 0.0)) -> np.ndarray:
     o = np.zeros(OBS_DIM)
     o[XDD_CMD], o[THETAD], o[PD] = xdd, thd, pd
     return o
+
+
+def _tiny(**over) -> dict:
+    """test_train's tiny config on Y with the intensity features (one env, two updates)."""
+    base = {
+        "env": {"maneuver_mix": {"Y": 1.0}, "obs_features": ["intensity"]},
+        "n_envs": 1,
+        "n_timesteps": 128,
+        "policy_kwargs": {"net_arch": [8]},
+        "eval": {"freq": 64, "n_random": 1, "seed": 99},
+        "checkpoint_freq": 0,
+        "tensorboard": False,
+    }
+    return tiny_config(**{**base, **over})
 
 
 def test_intensity_features_by_hand():
@@ -112,19 +127,8 @@ def test_training_with_obs_features_and_supervisor(tmp_path):
     from flexbase.train.ppo import train
 
     gmin = 1e-4
-    cfg = {
-        "env": {"maneuver_mix": {"Y": 1.0}, "gamma_min": gmin, "obs_features": ["intensity"]},
-        "n_envs": 1,
-        "n_timesteps": 128,
-        "n_steps": 64,
-        "batch_size": 32,
-        "n_epochs": 1,
-        "policy_kwargs": {"net_arch": [8]},
-        "seed": 3,
-        "eval": {"freq": 64, "n_random": 0, "seed": 99},
-        "checkpoint_freq": 0,
-        "tensorboard": False,
-    }
+    cfg = _tiny(seed=3, eval={"freq": 64, "n_random": 0, "seed": 99})
+    cfg["env"]["gamma_min"] = gmin
     res = train(cfg, tmp_path / "run", progress=False)
     assert res["status"] == "completed"
     model = res["model"]
@@ -162,22 +166,7 @@ def test_validation_returns_match_the_eval_callback(tmp_path):
     from flexbase.supervisors.ppo import PPOSupervisor
     from flexbase.train.ppo import train, validation_returns
 
-    cfg = validate_config(
-        {
-            "env": {"maneuver_mix": {"Y": 1.0}, "obs_features": ["intensity"]},
-            "n_envs": 1,
-            "n_timesteps": 128,
-            "n_steps": 64,
-            "batch_size": 32,
-            "n_epochs": 1,
-            "policy_kwargs": {"net_arch": [8]},
-            "init_action": 0.4,
-            "seed": 5,
-            "eval": {"freq": 64, "n_random": 1, "seed": 99},
-            "checkpoint_freq": 0,
-            "tensorboard": False,
-        }
-    )
+    cfg = validate_config(_tiny(init_action=0.4, seed=5))
     train(cfg, tmp_path / "run", progress=False)
     ev = np.load(tmp_path / "run" / "eval" / "evaluations.npz")
     best = float(np.max(ev["results"].mean(axis=1)))
