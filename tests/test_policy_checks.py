@@ -126,6 +126,14 @@ def test_matching_sampling_and_metric_do_not_warn(tmp_path, run):
         rollout(env, sup)
 
 
-def test_shipped_policy_knows_it_was_trained_on_v0():
+def test_shipped_policies_know_their_training_settings():
+    # ppo: trained on the v1 defaults (modal B+, law every 1 ms); ppo_v0: on FlexBase-v0
     sup = make_supervisor("ppo")
-    assert sup.trained_sampling == {"wrench_metric": "joint", "control_period": 0.01}
+    assert sup.trained_sampling == {"wrench_metric": "modal", "control_period": 0.001}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rollout(FlexBaseEnv(maneuver="T", duration_factor=1.0), sup)  # v1: no warning
+    old = make_supervisor("ppo_v0")
+    assert old.trained_sampling == {"wrench_metric": "joint", "control_period": 0.01}
+    with pytest.warns(UserWarning, match="wrench_metric joint but runs with modal"):
+        rollout(FlexBaseEnv(maneuver="T", duration_factor=1.0), old)

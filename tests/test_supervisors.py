@@ -219,7 +219,7 @@ def test_registry_ppo_config():
         / cfg["path"]
     )
     if not (target.exists() or target.with_name(target.name + ".zip").exists()):
-        with pytest.raises(FileNotFoundError, match="ppo_rw_de_W1"):
+        with pytest.raises(FileNotFoundError, match="ppo_v1_rw_de_W1"):
             make_supervisor("ppo")
     else:
         from flexbase.supervisors import PPOSupervisor
@@ -489,7 +489,7 @@ def test_registry_names_win_over_directories_of_the_same_name(tmp_path, monkeypa
     (tmp_path / "my_run").mkdir()
     (tmp_path / "my_run" / "model.zip").write_bytes(b"")
     (tmp_path / "empty_dir").mkdir()
-    assert load_supervisor_config("ppo")["path"] == "policies/ppo_rw_de_W1"
+    assert load_supervisor_config("ppo")["path"] == "policies/ppo_v1_rw_de_W1"
     assert load_supervisor_config("my_run") == {"type": "ppo", "path": str(tmp_path / "my_run")}
     assert load_supervisor_config("./ppo")["path"] == str(tmp_path / "ppo")
     with pytest.raises(ConfigError, match="holds no trained run"):

@@ -1,3 +1,3 @@
-description: PPO gamma policy for rw_de / W1 ("policies/..." is relative to the supervisors package)
+description: PPO gamma policy for rw_de / W1, trained on the FlexBase-v1 defaults ("policies/..." is relative to the supervisors package)
 type: ppo
-path: policies/ppo_rw_de_W1
+path: policies/ppo_v1_rw_de_W1

@@ -1,4 +1,6 @@
-# PPO on FlexBase-v0 (law RW-DE, weighting W1): the shipped policy supervisors/policies/ppo_rw_de_W1.
+# PPO on FlexBase-v0 (law RW-DE, weighting W1): the recipe of the v0 policy
+# supervisors/policies/ppo_rw_de_W1 (supervisor `ppo_v0`). The env defaults are now FlexBase-v1,
+# so the v0 settings are given explicitly below; the v1 recipe is configs/train/ppo_v1.yaml.
 # Validated by flexbase.train.config (unknown keys / wrong types are errors). Run:
 #   flexbase-train --config configs/train/ppo.yaml --out runs/ppo_rw_de_W1
 env:
@@ -7,6 +9,10 @@ env:
   maneuver_mix: {T: 0.25, Y: 0.25, random: 0.5}   # per-episode maneuver probabilities
   gamma_min: 1.0e-5          # action a in [-1, 1] -> gamma = gamma_min ** ((1 - a) / 2)
   overrides:                 # any EnvConfig key (configs/env/default.yaml)
+    # FlexBase-v0's settings (flexbase_env.V0_ENV_SETTINGS), the defaults when the policy was trained
+    wrench_metric: joint
+    control_dt: null
+    substeps: 4
     reward: {speed_weight: 100.0, baseline_subtract: true}
     # speed_weight 100 (default 10) keeps the peak joint speed under 135 deg/s; baseline_subtract:
     # energy term -(E_f - E_f,baseline(t))/mean E_f,baseline, same optimum, return independent of
