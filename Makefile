@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-TRAIN_CONFIG ?= configs/train/ppo_v1.yaml
+TRAIN_CONFIG ?= configs/train/ppo_v1_intensity.yaml
 TRAIN_OUT ?= runs/ppo_v1_rw_de_W1
 
 .PHONY: lint run test bench study reproduce train clean

@@ -130,6 +130,7 @@ def test_shipped_policies_know_their_training_settings():
     # ppo: trained on the v1 defaults (modal B+, law every 1 ms); ppo_v0: on FlexBase-v0
     sup = make_supervisor("ppo")
     assert sup.trained_sampling == {"wrench_metric": "modal", "control_period": 0.001}
+    assert sup.obs_features == ["intensity"]  # it computes its extra inputs from the env's
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rollout(FlexBaseEnv(maneuver="T", duration_factor=1.0), sup)  # v1: no warning

@@ -2,7 +2,7 @@
 
 Examples::
 
-    flexbase-train --config configs/train/ppo_v1.yaml --out runs/ppo_v1_rw_de_W1
+    flexbase-train --config configs/train/ppo_v1_intensity.yaml --out runs/ppo_v1_rw_de_W1
     python -m flexbase.train --config configs/train/ppo.yaml --out runs/x --seed 3 --total-timesteps 50000
     python -m flexbase.train --config configs/train/ppo.yaml --out runs/x \\
         --resume runs/x/checkpoints/ppo_100000_steps.zip --total-timesteps 200000
@@ -28,8 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--config",
-        default="ppo_v1",
-        help="training YAML (default: %(default)s, the configs/train/ppo_v1.yaml shipped "
+        default="ppo_v1_intensity",
+        help="training YAML (default: %(default)s, the configs/train/ppo_v1_intensity.yaml shipped "
         "with the package; a bare name is looked up under configs/train/)",
     )
     p.add_argument(

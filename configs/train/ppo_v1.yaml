@@ -1,7 +1,8 @@
-# PPO on the FlexBase-v1 defaults (law RW-DE, weighting W1): the recipe of the shipped policy
-# (configs/train/ppo.yaml, trained on v0: 4 envs x 2048 steps per update, the same reward and
-# hyperparameters), on the v1 env (the env defaults: modal B+, control_dt 1 ms, 1 RK4 sub-step)
-# with the step budget cut so that one run fits the training time budget (docs/LEARNED.md, v1).
+# PPO on the FlexBase-v1 defaults (law RW-DE, weighting W1): the v0 policy's recipe
+# (configs/train/ppo.yaml: 4 envs x 2048 steps per update, the same reward, hyperparameters and
+# 1M steps) on the v1 env (the env defaults: modal B+, control_dt 1 ms, 1 RK4 sub-step), with a
+# lower initial gamma. The shipped `ppo` adds observation features: ppo_v1_intensity.yaml
+# (docs/LEARNED.md, v1).
 #   flexbase-train --config configs/train/ppo_v1.yaml --out runs/ppo_v1_s0 --seed 0
 algo: ppo
 env:

@@ -2,7 +2,8 @@
 # (flexbase.supervisors.obs_features: log10 of |xdd_cmd|, |thetad|, |pd| now and their running
 # maxima since the episode start), aimed at the low-energy maneuvers on which the policy keeps
 # gamma too high: the raw, normalised observation hardly separates maneuvers whose base energy
-# differs by orders of magnitude (docs/LEARNED.md, v1).
+# differs by orders of magnitude. The recipe of the shipped `ppo` policy
+# (supervisors/policies/ppo_v1_rw_de_W1, seed 0; docs/LEARNED.md, v1).
 #   flexbase-train --config configs/train/ppo_v1_intensity.yaml --out runs/ppo_v1i_s0 --seed 0
 algo: ppo
 env:

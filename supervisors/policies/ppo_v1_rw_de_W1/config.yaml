@@ -12,7 +12,8 @@ env:
       speed_weight: 100.0
       baseline_subtract: true
   random_maneuver: null
-  obs_features: []
+  obs_features:
+  - intensity
 n_envs: 4
 vec_env: dummy
 n_timesteps: 1000000
@@ -59,12 +60,12 @@ tensorboard: false
 torch_threads: 1
 device: cpu
 meta:
-  command: flexbase-train --config configs/train/ppo_v1.yaml --out /tmp/lv1/ppo_v1_s0
+  command: flexbase-train --config configs/train/ppo_v1_intensity.yaml --out /tmp/lv1/ppo_v1i_s0
     --seed 0 --no-progress
   seed: 0
   gamma_min: 1.0e-05
   resume: null
-  out: /tmp/lv1/ppo_v1_s0
+  out: /tmp/lv1/ppo_v1i_s0
   versions:
     python: 3.11.7
     stable_baselines3: 2.9.2
@@ -92,10 +93,10 @@ meta:
       termination_weight: 5.0
       baseline_subtract: true
       speed_margin: 0.0
-  started: '2026-12-15T00:09:38'
+  started: '2026-12-15T00:50:26'
   result:
     status: completed
     num_timesteps: 1007616
     start_timesteps: 0
-    wall_time_s: 551.1
-    finished: '2026-12-15T00:18:50'
+    wall_time_s: 573.3
+    finished: '2026-12-15T01:00:01'
