@@ -1,5 +1,6 @@
 # SAC beside the learned-supervisor PPO recipe (docs/LEARNED.md), same env, reward and batched envs (did not learn in 150k
-# steps: README "Oracle and learned supervisors").
+# steps: README "Oracle and learned supervisors"). Measured on the FlexBase-v0 settings; it now trains on v1
+# (the v1 adaptation: configs/train/sac_v1.yaml).
 #   flexbase-train --config configs/train/learned_sac.yaml --out runs/learned_sac --seed 0
 algo: sac
 env:
