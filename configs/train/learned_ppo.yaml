@@ -1,5 +1,7 @@
 # The learned-supervisor PPO recipe tried (docs/LEARNED.md; RW-DE, W1) on the native batched env. NOT shipped: it loses to
-# the shipped ppo policy on the test set (README "Oracle and learned supervisors", docs/LEARNED.md).
+# the then shipped ppo policy (now ppo_v0) on the test set (README "Oracle and learned supervisors",
+# docs/LEARNED.md). Measured on the FlexBase-v0 settings; the env section does not pin them, so it
+# now trains on v1.
 #   flexbase-train --config configs/train/learned_ppo.yaml --out runs/learned_ppo --seed 200
 algo: ppo
 env:
