@@ -168,6 +168,9 @@ class FlexBaseEnv(gym.Env):
       unchanged; ``dt`` must now be an integer multiple of ``control_dt`` (else a
       ``ConfigError``). ``FlexBase-v0`` stays registered with its settings
       (:data:`~flexbase_env.config.V0_ENV_SETTINGS`) and gives the same episodes as before.
+    - v0 and v1 (batched kernel): sines and cosines from :func:`flexbase_env.trig.sincos` and the
+      closed-form eigenvector in J⁺ change episodes at the rounding level only (joint angles
+      within 5e-14 rad of the previous kernel over whole T and Y episodes).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
