@@ -37,10 +37,13 @@ class ResolvedSupervisor:
 
 def loaded_files(config: Mapping[str, Any]) -> list[str]:
     """The files a supervisor of this config loads (for PPO: model, its VecNormalize
-    statistics, the run's config.yaml; :func:`flexbase.supervisors.registry.ppo_files`)."""
-    from flexbase.supervisors.registry import parse_supervisor_config, ppo_files
+    statistics, the run's config.yaml, :func:`flexbase.supervisors.registry.ppo_files`; for a
+    residual policy its JSON)."""
+    from flexbase.supervisors.registry import parse_supervisor_config, ppo_files, residual_file
 
     cfg = parse_supervisor_config(config)
+    if cfg.type == "residual":
+        return [str(residual_file(cfg))]
     if cfg.type != "ppo":
         return []
     return [str(f) for f in ppo_files(cfg) if f is not None]

@@ -9,6 +9,8 @@ A supervisor config is one mapping tagged by ``type`` (validated by the config e
   → :class:`FuzzySupervisor` (optional ``idle_gamma``; :class:`FuzzyConfig`);
 * ``{type: ppo, path: policies/ppo_rw_de_W1}`` → :class:`PPOSupervisor` (optional
   ``vecnormalize_path``, ``gamma_mapping``, ``gamma_min``, ``prefer_best``; :class:`PPOConfig`);
+* ``{type: residual, path: policies/residual_v1}`` → :class:`~flexbase.supervisors.residual.ResidualFuzzy`
+  (a learned correction on a fuzzy case; optional ``prefer_best``; :class:`ResidualConfig`);
 * ``{type: oracle, segments: 12, budget: 1200}`` → :class:`~flexbase.supervisors.oracle.OracleSupervisor`,
   the NON-CAUSAL best schedule of the maneuver known in advance (optional ``popsize``,
   ``sigma0``, ``seed``, ``cache_dir``; :class:`OracleConfig`).
@@ -110,8 +112,26 @@ class OracleConfig:
     description: str = ""
 
 
-SupervisorConfig = FixedConfig | FuzzyConfig | PPOConfig | OracleConfig
-SUPERVISOR_CONFIGS: tuple[type, ...] = (FixedConfig, FuzzyConfig, PPOConfig, OracleConfig)
+@dataclass(frozen=True, kw_only=True)
+class ResidualConfig:
+    """A learned correction on a fuzzy case (:mod:`flexbase.supervisors.residual`): ``path`` is
+    a policy JSON or a training run directory (its ``policy.json``; ``best/policy.json`` with
+    ``prefer_best``)."""
+
+    type: Literal["residual"] = "residual"
+    path: str = setting()
+    prefer_best: bool | None = None
+    description: str = ""
+
+
+SupervisorConfig = FixedConfig | FuzzyConfig | PPOConfig | OracleConfig | ResidualConfig
+SUPERVISOR_CONFIGS: tuple[type, ...] = (
+    FixedConfig,
+    FuzzyConfig,
+    PPOConfig,
+    OracleConfig,
+    ResidualConfig,
+)
 
 
 def parse_supervisor_config(
@@ -157,6 +177,8 @@ def load_supervisor_config(spec: str) -> dict[str, Any]:
     if _is_path_spec(spec):
         p = Path(spec).expanduser()
         if p.is_dir():
+            if (p / RESIDUAL_POLICY).is_file() and not PolicyDir(p).is_run():
+                return {"type": "residual", "path": str(p.resolve())}
             if not PolicyDir(p).is_run():
                 raise ConfigError(
                     f"supervisor {spec!r}: directory holds no trained run "
@@ -240,7 +262,27 @@ def build_supervisor(cfg: SupervisorConfig) -> Supervisor:
         from .oracle import OracleSupervisor
 
         return OracleSupervisor(oracle_settings(cfg), cfg.cache_dir)
+    if isinstance(cfg, ResidualConfig):
+        from .residual import ResidualFuzzy
+
+        return ResidualFuzzy.from_file(residual_file(cfg))
     return _build_ppo(cfg)
+
+
+RESIDUAL_POLICY = "policy.json"
+
+
+def residual_file(cfg: ResidualConfig) -> Path:
+    """The policy JSON a residual config loads (FileNotFoundError if missing)."""
+    path = resolve_policy_path(cfg.path)
+    if path.is_dir():
+        best = path / "best" / RESIDUAL_POLICY
+        path = best if cfg.prefer_best and best.is_file() else path / RESIDUAL_POLICY
+    elif cfg.prefer_best is not None:
+        raise ConfigError("'prefer_best' only applies when 'path' is a run directory")
+    if not path.is_file():
+        raise FileNotFoundError(f"residual policy not found: {path}")
+    return path
 
 
 def resolve_policy_path(path: str | Path) -> Path:

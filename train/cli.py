@@ -89,6 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{Path(cfg_path).stem}_s{cfg['seed']}"
     argv_list = sys.argv[1:] if argv is None else list(argv)
     command = "flexbase-train " + " ".join(shlex.quote(a) for a in argv_list)
+    if cfg["algo"] == "residual_es":
+        from .residual_es import train
     try:
         res = train(
             cfg,
@@ -102,6 +104,12 @@ def main(argv: list[str] | None = None) -> int:
     except SetupError as exc:
         print(f"flexbase-train: {exc}", file=sys.stderr)
         return 2
+    if cfg["algo"] == "residual_es":
+        print(
+            f"flexbase-train: {res['status']} after {res['num_timesteps']} generations in "
+            f"{res['wall_time_s']:.0f} s; saved {out}/policy.json, best/policy.json, config.yaml"
+        )
+        return 0
     print(
         f"flexbase-train: {res['status']} at {res['num_timesteps']} steps in "
         f"{res['wall_time_s']:.0f} s; saved {out}/model.zip, vecnormalize.pkl, config.yaml"

@@ -173,12 +173,33 @@ class SACConfig:
 
 
 @dataclass(frozen=True)
+class ResidualESConfig:
+    """CMA-ES training of the residual-fuzzy supervisor (``algo: residual_es``;
+    :mod:`flexbase.train.residual_es`). Of the shared keys it uses ``env`` (law, weighting,
+    overrides, random_maneuver; not the maneuver mix), ``seed`` (CMA-ES) and ``eval``
+    (validation set)."""
+
+    base_case: str = setting("auto", choices=("auto", "case1", "case2", "case3", "case4"))
+    scale: float = setting(1.0, 0.0, 10.0, lo_open=True)
+    gamma_min: float = setting(1e-5, 0.0, 1.0, lo_open=True, hi_open=True)
+    n_random: int = setting(48, 0, 10_000)
+    train_seed: int = setting(3000, 0, 2**31 - 1)
+    popsize: int = setting(24, 2, 10_000)
+    generations: int = setting(80, 1, 100_000)
+    sigma0: float = setting(0.3, 0.0, 10.0, lo_open=True)
+    hinge: float = setting(2.0, 0.0)
+    margin: float = setting(0.02, 0.0, 1.0)
+    speed_margin: float = setting(0.97, 0.5, 1.0)
+    eval_every: int = setting(5, 1)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """PPO on FlexBase-v1 (rl-zoo style hyperparameters plus the env section)."""
 
     _IGNORED_KEYS = ("meta",)  # written by the trainer into the run's config.yaml
 
-    algo: str = setting("ppo", choices=ALGOS)
+    algo: str = setting("ppo", choices=(*ALGOS, "residual_es"))
     env: TrainEnvConfig = setting(default_factory=TrainEnvConfig)
     n_envs: int = setting(4, 1, 256)
     vec_env: str = setting("dummy", choices=VEC_ENV_CLASSES)
@@ -200,6 +221,7 @@ class TrainConfig:
     seed: int = setting(0, 0, 2**31 - 1)
     eval: EvalConfig = setting(default_factory=EvalConfig)
     sac: SACConfig = setting(default_factory=SACConfig)
+    residual_es: ResidualESConfig = setting(default_factory=ResidualESConfig)
     checkpoint_freq: int = setting(50_000, 0)
     tensorboard: bool = True
     torch_threads: int = setting(1, 0, 256)
