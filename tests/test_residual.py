@@ -160,3 +160,20 @@ def test_config_checks():
 def test_the_test_seed_is_refused(tmp_path):
     cfg = {**TINY, "residual_es": {**TINY["residual_es"], "train_seed": 2026}}
     assert _train(tmp_path, tmp_path / "x", cfg=cfg) == 2
+
+
+def test_shipped_residual_policy_runs_stable_under_the_limit_and_beats_its_base_on_t():
+    """The packaged policy (registry name ``residual``) on T: stable, under 135 °/s, and lower
+    base energy than the fuzzy case it corrects (what it was trained for)."""
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout_batch
+
+    sup = make_supervisor("residual")
+    assert isinstance(sup, ResidualFuzzy)
+    base = FuzzySupervisor.from_case(sup.base_case)
+    rec_sup, rec_base = (
+        episode_metrics(r)
+        for r in (rollout_batch(sup, 1, maneuver="T")[0], rollout_batch(base, 1, maneuver="T")[0])
+    )
+    assert not rec_sup.unstable and rec_sup.peak_speed < 135.0
+    assert rec_sup.Ef_integral < rec_base.Ef_integral

@@ -11,10 +11,10 @@ residual_es:
   base_case: auto            # the fuzzy case with the best mean log energy ratio on the training set
   scale: 1.0                 # the correction spans 10^-1 .. 10^1 of the fuzzy gamma
   gamma_min: 1.0e-5
-  n_random: 48               # training: T, Y + 48 random maneuvers of train_seed
+  n_random: 96               # training: T, Y + 96 random maneuvers of train_seed
   train_seed: 3000
   popsize: 24
-  generations: 80
+  generations: 60
   sigma0: 0.3
   hinge: 2.0
   margin: 0.02
