@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import observation as O
+from .kinematics import pinv_2x3_terms
 from .params import (
     D_BNORM,
     D_EF,
@@ -220,48 +221,6 @@ def _null_space(j00, j01, j02, j10, j11, j12):
 
 
 @njit(**_INL)
-def _pinv(j00, j01, j02, j10, j11, j12, rtol):
-    """J⁺ (3x2, row-major) and (σ_max, σ_min) as kinematics.pinv_2x3, with the eigenvector of
-    the largest eigenvalue of J Jᵀ = [[a, b], [b, d]] in closed form instead of arctan2."""
-    a = j00 * j00 + j01 * j01 + j02 * j02
-    b = j00 * j10 + j01 * j11 + j02 * j12
-    d = j10 * j10 + j11 * j11 + j12 * j12
-    half_tr = 0.5 * (a + d)
-    disc = np.sqrt(0.25 * (a - d) * (a - d) + b * b)
-    l1 = half_tr + disc
-    l2 = max(half_tr - disc, 0.0)
-    # (l1 - d, b) and (b, l1 - a) are both eigenvectors of l1; take the better conditioned one
-    first = a >= d
-    vx = (l1 - d) if first else b
-    vy = b if first else (l1 - a)
-    vn = np.sqrt(vx * vx + vy * vy)
-    has = vn > 0.0
-    u1x = vx / vn if has else 1.0
-    u1y = vy / vn if has else 0.0
-    u2x = -u1y
-    u2y = u1x
-    s1 = np.sqrt(l1)
-    s2 = np.sqrt(l2)
-    keep1 = s1 > 0.0
-    keep2 = keep1 and s2 > rtol * s1
-    inv1 = 1.0 / (l1 if keep1 else 1.0) if keep1 else 0.0
-    inv2 = 1.0 / (l2 if keep2 else 1.0) if keep2 else 0.0
-    m00 = inv1 * u1x * u1x + inv2 * u2x * u2x
-    m01 = inv1 * u1x * u1y + inv2 * u2x * u2y
-    m11 = inv1 * u1y * u1y + inv2 * u2y * u2y
-    return (
-        j00 * m00 + j10 * m01,
-        j00 * m01 + j10 * m11,
-        j01 * m00 + j11 * m01,
-        j01 * m01 + j11 * m11,
-        j02 * m00 + j12 * m01,
-        j02 * m01 + j12 * m11,
-        s1,
-        s2,
-    )
-
-
-@njit(**_INL)
 def _dual(prm, i, b0, b1):
     """M⁻¹B (modal metric) or B (joint metric): laws.wrench_metric_dual."""
     modal = prm[P_WMETRIC, i] != 0.0
@@ -333,7 +292,7 @@ def law_soa(prm, X, t, gamma, M, h, G, wk, lo, mm1):
         jd1 = 0.0 - sa1 * w1 * w1
         jd1 = jd1 - sa2 * w2 * w2
         jd1 = jd1 - sa3 * w3 * w3
-        p00, p01, p10, p11, p20, p21, _, _ = _pinv(
+        p00, p01, p10, p11, p20, p21, _, _ = pinv_2x3_terms(
             j00, j01, j02, j10, j11, j12, prm[P_PINV_RTOL, i]
         )
         S0, S1, S2 = _null_space(j00, j01, j02, j10, j11, j12)
@@ -500,7 +459,9 @@ def measure_soa(prm, X, t, M, c, s, lo):
         b1 = M[N + 2, i] * S0 + M[N + 3, i] * S1 + M[N + 4, i] * S2
         e0, e1 = _dual(prm, i, b0, b1)
         lo[D_BNORM, i] = np.sqrt(b0 * e0 + b1 * e1)
-        _, _, _, _, _, _, _, smin = _pinv(j00, j01, j02, j10, j11, j12, prm[P_PINV_RTOL, i])
+        _, _, _, _, _, _, _, smin = pinv_2x3_terms(
+            j00, j01, j02, j10, j11, j12, prm[P_PINV_RTOL, i]
+        )
         lo[D_SIGMA, i] = smin
 
 

@@ -99,16 +99,14 @@ def null_space(J, S):
     return n
 
 
-@njit(**_JIT)
-def pinv_2x3(J, rtol, Jp):
-    """Moore–Penrose pseudo-inverse of a 2x3 matrix by its SVD, J⁺ = V Σ⁺ Uᵀ.
-
-    U and σ² come from the closed-form eigen-decomposition of J Jᵀ; singular values below
-    ``rtol · σ_max`` are treated as zero. Returns (σ_max, σ_min).
-    """
-    a = J[0, 0] * J[0, 0] + J[0, 1] * J[0, 1] + J[0, 2] * J[0, 2]
-    b = J[0, 0] * J[1, 0] + J[0, 1] * J[1, 1] + J[0, 2] * J[1, 2]
-    d = J[1, 0] * J[1, 0] + J[1, 1] * J[1, 1] + J[1, 2] * J[1, 2]
+@njit(cache=True, nogil=True, inline="always")
+def pinv_2x3_terms(j00, j01, j02, j10, j11, j12, rtol):
+    """J⁺ of J = [[j00, j01, j02], [j10, j11, j12]] as 6 scalars (row-major 3x2) and
+    (σ_max, σ_min), by the SVD J⁺ = V Σ⁺ Uᵀ (see :func:`pinv_2x3`); scalars only, so that the
+    batch kernel vectorises it."""
+    a = j00 * j00 + j01 * j01 + j02 * j02
+    b = j00 * j10 + j01 * j11 + j02 * j12
+    d = j10 * j10 + j11 * j11 + j12 * j12
     half_tr = 0.5 * (a + d)
     disc = np.sqrt(0.25 * (a - d) * (a - d) + b * b)
     l1 = half_tr + disc
@@ -125,13 +123,40 @@ def pinv_2x3(J, rtol, Jp):
     u2x, u2y = -u1y, u1x
     s1 = np.sqrt(l1)
     s2 = np.sqrt(l2)
-    inv1 = 1.0 / l1 if s1 > 0.0 else 0.0
-    inv2 = 1.0 / l2 if (s1 > 0.0 and s2 > rtol * s1) else 0.0
+    keep1 = s1 > 0.0
+    keep2 = keep1 and s2 > rtol * s1
+    inv1 = 1.0 / (l1 if keep1 else 1.0) if keep1 else 0.0
+    inv2 = 1.0 / (l2 if keep2 else 1.0) if keep2 else 0.0
     # J⁺ = Jᵀ U Λ⁺ Uᵀ
     m00 = inv1 * u1x * u1x + inv2 * u2x * u2x
     m01 = inv1 * u1x * u1y + inv2 * u2x * u2y
     m11 = inv1 * u1y * u1y + inv2 * u2y * u2y
-    for j in range(3):
-        Jp[j, 0] = J[0, j] * m00 + J[1, j] * m01
-        Jp[j, 1] = J[0, j] * m01 + J[1, j] * m11
+    return (
+        j00 * m00 + j10 * m01,
+        j00 * m01 + j10 * m11,
+        j01 * m00 + j11 * m01,
+        j01 * m01 + j11 * m11,
+        j02 * m00 + j12 * m01,
+        j02 * m01 + j12 * m11,
+        s1,
+        s2,
+    )
+
+
+@njit(**_JIT)
+def pinv_2x3(J, rtol, Jp):
+    """Moore–Penrose pseudo-inverse of a 2x3 matrix by its SVD, J⁺ = V Σ⁺ Uᵀ.
+
+    U and σ² come from the closed-form eigen-decomposition of J Jᵀ; singular values below
+    ``rtol · σ_max`` are treated as zero. Returns (σ_max, σ_min).
+    """
+    p00, p01, p10, p11, p20, p21, s1, s2 = pinv_2x3_terms(
+        J[0, 0], J[0, 1], J[0, 2], J[1, 0], J[1, 1], J[1, 2], rtol
+    )
+    Jp[0, 0] = p00
+    Jp[0, 1] = p01
+    Jp[1, 0] = p10
+    Jp[1, 1] = p11
+    Jp[2, 0] = p20
+    Jp[2, 1] = p21
     return s1, s2
