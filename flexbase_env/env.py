@@ -211,6 +211,8 @@ class FlexBaseEnv(gym.Env):
             * (1.0 - self.config.reward.speed_margin)
         )
         self._models: dict[tuple, FlexBaseModel] = {}
+        #: named maneuver -> (maneuver, steps, model, kernel parameters): resets replay it
+        self._named_episodes: dict[str, tuple] = {}
         if not (isinstance(maneuver, str) and maneuver == "random"):
             self._check_episode(resolve_maneuver(maneuver))  # validate eagerly
         self._obs = np.zeros(O.OBS_DIM, np.float32)
@@ -347,11 +349,17 @@ class FlexBaseEnv(gym.Env):
             base = self._model_for(ManeuverConfig())
             self._check_pose(base)
             x0_rel = base.ee_position_relative(base.theta_initial)
-        maneuver = resolve_maneuver(spec, self.np_random, x0_rel, self.random_config)
-        self._n_steps = self._check_episode(maneuver)
-        self.maneuver = maneuver
-        self.model = self._model_for(self.maneuver)
-        self.prm = episode_params(self.model, self.maneuver, self.config)
+        named = isinstance(spec, str) and spec != "random"
+        episode = self._named_episodes.get(spec) if named else None
+        if episode is None:  # resolve, check and set up (a named maneuver once per env)
+            maneuver = resolve_maneuver(spec, self.np_random, x0_rel, self.random_config)
+            n_steps = self._check_episode(maneuver)
+            model = self._model_for(maneuver)
+            episode = (maneuver, n_steps, model, episode_params(model, maneuver, self.config))
+            if named:
+                self._named_episodes[spec] = episode
+        self.maneuver, self._n_steps, self.model, prm = episode
+        self.prm = prm.copy()
         self._k = 0
         self._done = False
         self._x[:5] = self.model.reference_configuration

@@ -224,3 +224,23 @@ def test_non_numeric_action_rejected_by_type(bad):
     with pytest.raises(TypeError, match=r"action"):
         env.step(bad)
     assert np.isfinite(env.step([0.5])[1])  # still usable
+
+
+def test_named_maneuver_resets_replay_the_same_episode_set_up():
+    """Resets of a named maneuver reuse its set-up (read once per env): the same observations,
+    parameters and lengths as a fresh env, also when switching maneuvers by options."""
+    import numpy as np
+
+    from flexbase_env.env import FlexBaseEnv
+
+    env = FlexBaseEnv(maneuver="T")
+    first = env.reset(seed=0)[0]
+    env.prm[0] = -1.0  # the kernel parameters of one episode do not leak into the next
+    for spec in ("Y", "T", "Y"):
+        obs, info = env.reset(options={"maneuver": spec})
+        fresh = FlexBaseEnv(maneuver=spec)
+        ref, _ = fresh.reset(seed=0)
+        np.testing.assert_array_equal(obs, ref)
+        np.testing.assert_array_equal(env.prm, fresh.prm)
+        assert info["maneuver"] == spec and env.n_steps == fresh.n_steps
+    np.testing.assert_array_equal(env.reset()[0], first)
