@@ -106,7 +106,7 @@ def test_score_ranks_wins_losses_and_violations():
     ef = np.array([9.0, 11.0, 1.0, 1.0])
     peak = np.array([100.0, 100.0, 134.0, 100.0])  # 134 > 0.97 * 135: a violation
     bad = np.array([False, False, False, True])
-    s = score(ef, peak, bad, best, es)
+    s = score(ef, peak, bad, best, es, limit=135.0)
     assert s[0] == pytest.approx(np.log(0.9))  # a clear win: no hinge
     assert s[1] == pytest.approx(np.log(1.1) + 2.0 * (np.log(1.1) + 0.02))
     assert s[2] > 1.0 and s[3] == pytest.approx(1.0)  # violations cost more than any loss here

@@ -42,18 +42,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from flexbase.evaluate.study import THESIS_GAMMAS
 from flexbase.supervisors.fuzzy import CASES, FuzzySupervisor
 from flexbase.supervisors.residual import N_FEATURES, ResidualFuzzy, features
 
+from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
 from flexbase_env.vector import FlexBaseVectorEnv
 
 from .ppo import OptionsError, SetupError, check_out, env_kwargs, validation_maneuvers, write_config
 
-#: the thesis' fixed weights (§6) and fuzzy cases: the competitors of the goal
-THESIS_GAMMAS: tuple[float, ...] = (1e-5, 1e-3, 1e-2, 5e-2, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
+#: the competitors of the goal: the thesis' fixed weights (§6, THESIS_GAMMAS) and fuzzy cases
 FUZZY_CASES: tuple[str, ...] = tuple(sorted(CASES))
-SPEED_LIMIT_DEG_S = 135.0
+
+
+def speed_limit_deg_s(kw: dict) -> float:
+    """The joint speed limit of the training env settings (the goal check's default limit)."""
+    return float(FlexBaseEnv(maneuver="T", **kw).config.joint_speed_limit_deg_s)
 
 
 def run_batch(envs: FlexBaseVectorEnv, gamma_fn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -75,9 +80,10 @@ def run_batch(envs: FlexBaseVectorEnv, gamma_fn) -> tuple[np.ndarray, np.ndarray
     return ef, np.rad2deg(peak), bad
 
 
-def competitor_table(maneuvers: list, kw: dict) -> tuple[np.ndarray, np.ndarray]:
+def competitor_table(maneuvers: list, kw: dict, limit: float) -> tuple[np.ndarray, np.ndarray]:
     """(E_f integrals, qualified) of the thesis competitors (rows: fixed γ, then fuzzy cases)
-    on ``maneuvers`` (columns), from one batched run."""
+    on ``maneuvers`` (columns), from one batched run; qualified as in
+    :mod:`flexbase.evaluate.goal`: stable and a peak under ``limit`` (°/s)."""
     m = len(maneuvers)
     k = len(THESIS_GAMMAS) + len(FUZZY_CASES)
     envs = FlexBaseVectorEnv(
@@ -98,16 +104,17 @@ def competitor_table(maneuvers: list, kw: dict) -> tuple[np.ndarray, np.ndarray]
         ef, peak, bad = run_batch(envs, gammas)
     finally:
         envs.close()
-    ok = ~bad & (peak <= SPEED_LIMIT_DEG_S)
+    ok = ~bad & (peak < limit)
     return ef.reshape(k, m), ok.reshape(k, m)
 
 
-def score(ef, peak, bad, best, es: dict) -> np.ndarray:
-    """Per-maneuver score of the module docstring (arrays of the same shape)."""
+def score(ef, peak, bad, best, es: dict, limit: float) -> np.ndarray:
+    """Per-maneuver score of the module docstring (arrays of the same shape; ``limit`` the joint
+    speed limit in °/s)."""
     lr = np.log(np.maximum(ef, 1e-300) / best)
-    viol = bad | (peak >= es["speed_margin"] * SPEED_LIMIT_DEG_S)
+    viol = bad | (peak >= es["speed_margin"] * limit)
     ok_score = lr + es["hinge"] * np.maximum(lr + es["margin"], 0.0)
-    bad_score = 1.0 + 10.0 * np.maximum(peak / SPEED_LIMIT_DEG_S - es["speed_margin"], 0.0)
+    bad_score = 1.0 + 10.0 * np.maximum(peak / limit - es["speed_margin"], 0.0)
     return np.where(viol, bad_score, ok_score)
 
 
@@ -218,17 +225,18 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     kw = env_kwargs(cfg)
+    limit = speed_limit_deg_s(kw)
     train_set = resolve_maneuvers(["T", "Y", f"random:{es['n_random']}"], es["train_seed"])
     val_set = resolve_maneuvers(validation_maneuvers(cfg), cfg["eval"]["seed"])
     if state is None:
-        ef_c, ok_c = competitor_table(train_set, kw)
+        ef_c, ok_c = competitor_table(train_set, kw, limit)
         best = np.where(ok_c, ef_c, np.inf).min(axis=0)
         if es["base_case"] == "auto":  # the fuzzy case closest to the best competitor on average
             lr = np.where(ok_c, np.log(ef_c / best), 1.0).mean(axis=1)[len(THESIS_GAMMAS) :]
             base_case = FUZZY_CASES[int(np.argmin(lr))]
         else:
             base_case = es["base_case"]
-        ef_v, ok_v = competitor_table(val_set, kw)
+        ef_v, ok_v = competitor_table(val_set, kw, limit)
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
         mean, std = _feature_stats(train_set, kw, base_case)
         opt = cma.CMAEvolutionStrategy(
@@ -265,7 +273,7 @@ def train(
         gen = state["generation"]
         Z = np.asarray(opt.ask())
         ef, peak, bad = train_pb.run(Z)
-        s = score(ef, peak, bad, state["best"][None, :], es)
+        s = score(ef, peak, bad, state["best"][None, :], es, limit)
         fit = s.mean(axis=1)
         opt.tell(list(Z), fit.tolist())
         j = int(np.argmin(fit))
@@ -274,7 +282,7 @@ def train(
         if (gen + 1) % es["eval_every"] == 0 or gen + 1 == es["generations"]:
             z = np.asarray(opt.result.xfavorite)
             ef_v, pk_v, bad_v = val_pb.run(z[None, :])
-            sv = score(ef_v[0], pk_v[0], bad_v[0], state["best_val"], es)
+            sv = score(ef_v[0], pk_v[0], bad_v[0], state["best_val"], es, limit)
             row[4:] = [float(sv.mean()), float((sv < 0).mean())]
             if sv.mean() < state["best_val_fitness"]:
                 state["best_val_fitness"] = float(sv.mean())
