@@ -23,7 +23,8 @@ import numpy as np
 from numba import njit, prange
 
 from . import observation as O
-from .kinematics import pinv_2x3_terms
+from .kinematics import null_space_terms, pinv_2x3_terms
+from .laws import wrench_metric_dual_terms
 from .params import (
     D_BNORM,
     D_EF,
@@ -67,6 +68,7 @@ from .params import (
     P_XREL0,
     N,
 )
+from .simulator import command_terms, desired_relative_terms
 from .trig import sincos
 
 _JIT = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
@@ -79,7 +81,6 @@ N_X = 2 * N
 N_LAW_DIAG = D_TAUSQ  # diagnostics 0 .. D_PDD+1 are rewritten by every control period
 
 _OBS_CLIP = O.OBS_CLIP
-_TWO_PI = 2.0 * np.pi
 
 
 @njit(**_JIT)
@@ -209,33 +210,23 @@ def _jacobian(ca1, ca2, ca3, sa1, sa2, sa3):
 
 
 @njit(**_INL)
-def _null_space(j00, j01, j02, j10, j11, j12):
-    """Unit null-space vector of J (kinematics.null_space); zero where J is singular."""
-    s0 = j01 * j12 - j02 * j11
-    s1 = j02 * j10 - j00 * j12
-    s2 = j00 * j11 - j01 * j10
-    nrm = np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-    pos = nrm > 0.0
-    d = nrm if pos else 1.0
-    return s0 / d, s1 / d, s2 / d
-
-
-@njit(**_INL)
 def _dual(prm, i, b0, b1):
-    """M⁻¹B (modal metric) or B (joint metric): laws.wrench_metric_dual."""
-    modal = prm[P_WMETRIC, i] != 0.0
-    c0 = prm[P_WM, i] * b0 + prm[P_WM + 1, i] * b1
-    c1 = prm[P_WM + 2, i] * b0 + prm[P_WM + 3, i] * b1
-    return (c0 if modal else b0), (c1 if modal else b1)
+    """laws.wrench_metric_dual of column i."""
+    return wrench_metric_dual_terms(
+        prm[P_WMETRIC, i],
+        prm[P_WM, i],
+        prm[P_WM + 1, i],
+        prm[P_WM + 2, i],
+        prm[P_WM + 3, i],
+        b0,
+        b1,
+    )
 
 
 @njit(**_INL)
 def _command(prm, i, t):
-    """Commanded end-effector acceleration (eq. 126) at time t: simulator.command."""
-    tm = prm[P_TM, i]
-    sn, _ = sincos(_TWO_PI * t / tm)
-    a = _TWO_PI / (tm * tm) * sn if t < tm else 0.0
-    return a * prm[P_DM, i], a * prm[P_DM + 1, i]
+    """simulator.command of column i at time t."""
+    return command_terms(prm[P_TM, i], prm[P_DM, i], prm[P_DM + 1, i], t)
 
 
 @njit(**_INL)
@@ -295,7 +286,7 @@ def law_soa(prm, X, t, gamma, M, h, G, wk, lo, mm1):
         p00, p01, p10, p11, p20, p21, _, _ = pinv_2x3_terms(
             j00, j01, j02, j10, j11, j12, prm[P_PINV_RTOL, i]
         )
-        S0, S1, S2 = _null_space(j00, j01, j02, j10, j11, j12)
+        S0, S1, S2, _ = null_space_terms(j00, j01, j02, j10, j11, j12)
         xdd0, xdd1 = _command(prm, i, t[i])
         r0 = xdd0 - jd0
         r1 = xdd1 - jd1
@@ -433,12 +424,9 @@ def measure_soa(prm, X, t, M, c, s, lo):
         for a in range(N):
             tipx = tipx + prm[P_LEN + a, i] * c[a, i]
             tipy = tipy + prm[P_LEN + a, i] * s[a, i]
-        tm = prm[P_TM, i]
-        sr = min(t[i] / tm, 1.0)
-        sn, _ = sincos(_TWO_PI * sr)
-        f = sr - sn / _TWO_PI
-        xd0 = prm[P_XREL0, i] + f * prm[P_DM, i]
-        xd1 = prm[P_XREL0 + 1, i] + f * prm[P_DM + 1, i]
+        xd0, xd1 = desired_relative_terms(
+            prm[P_TM, i], prm[P_XREL0, i], prm[P_XREL0 + 1, i], prm[P_DM, i], prm[P_DM + 1, i], t[i]
+        )
         ca1, ca2, ca3, sa1, sa2, sa3, _, _, _ = _links(prm, X, i)
         xr0 = ca1 + ca2 + ca3
         xr1 = sa1 + sa2 + sa3
@@ -454,7 +442,7 @@ def measure_soa(prm, X, t, M, c, s, lo):
     for i in range(n):
         ca1, ca2, ca3, sa1, sa2, sa3, _, _, _ = _links(prm, X, i)
         j00, j01, j02, j10, j11, j12 = _jacobian(ca1, ca2, ca3, sa1, sa2, sa3)
-        S0, S1, S2 = _null_space(j00, j01, j02, j10, j11, j12)
+        S0, S1, S2, _ = null_space_terms(j00, j01, j02, j10, j11, j12)
         b0 = M[2, i] * S0 + M[3, i] * S1 + M[4, i] * S2
         b1 = M[N + 2, i] * S0 + M[N + 3, i] * S1 + M[N + 4, i] * S2
         e0, e1 = _dual(prm, i, b0, b1)

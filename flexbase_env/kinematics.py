@@ -84,18 +84,24 @@ def jacobian_rate(prm, theta, thetad, Jd):
         Jd[1, j] = jy
 
 
+@njit(cache=True, nogil=True, inline="always")
+def null_space_terms(j00, j01, j02, j10, j11, j12):
+    """(S0, S1, S2, n): the unit null-space vector of J = [[j00, j01, j02], [j10, j11, j12]] (the
+    cross product of its rows, zero where J is singular) and the norm before normalisation;
+    scalars only (the batch kernel vectorises it)."""
+    s0 = j01 * j12 - j02 * j11
+    s1 = j02 * j10 - j00 * j12
+    s2 = j00 * j11 - j01 * j10
+    n = np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    d = n if n > 0.0 else 1.0
+    return s0 / d, s1 / d, s2 / d, n
+
+
 @njit(**_JIT)
 def null_space(J, S):
     """Unit null-space vector of the 2x3 Jacobian (cross product of its rows). Returns its norm
     before normalisation (zero only where the rows are parallel, i.e. J is singular)."""
-    S[0] = J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]
-    S[1] = J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]
-    S[2] = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-    n = np.sqrt(S[0] * S[0] + S[1] * S[1] + S[2] * S[2])
-    if n > 0.0:
-        S[0] /= n
-        S[1] /= n
-        S[2] /= n
+    S[0], S[1], S[2], n = null_space_terms(J[0, 0], J[0, 1], J[0, 2], J[1, 0], J[1, 1], J[1, 2])
     return n
 
 

@@ -66,13 +66,23 @@ N_LAW_OUT = 16
 WRENCH_METRIC_IDS: dict[str, int] = {"joint": 0, "modal": 1}
 
 
+@njit(cache=True, nogil=True, inline="always")
+def wrench_metric_dual_terms(metric, m00, m01, m10, m11, B0, B1):
+    """:func:`wrench_metric_dual` on scalars: ``metric`` (0 joint, else modal) and M⁻¹ =
+    [[m00, m01], [m10, m11]] (the batch kernel vectorises it)."""
+    modal = metric != 0.0
+    c0 = m00 * B0 + m01 * B1
+    c1 = m10 * B0 + m11 * B1
+    return (c0 if modal else B0), (c1 if modal else B1)
+
+
 @njit(cache=True, nogil=True)
 def wrench_metric_dual(prm, B0, B1):
     """M⁻¹B for the modal metric, B itself for the joint metric; then B⁺ = (M⁻¹B)ᵀ/(BᵀM⁻¹B)
     and the metric's ‖B‖ = sqrt(BᵀM⁻¹B) (= ‖ΦᵀB‖, the modal control influence)."""
-    if prm[P_WMETRIC] == 0.0:
-        return B0, B1
-    return (prm[P_WM] * B0 + prm[P_WM + 1] * B1, prm[P_WM + 2] * B0 + prm[P_WM + 3] * B1)
+    return wrench_metric_dual_terms(
+        prm[P_WMETRIC], prm[P_WM], prm[P_WM + 1], prm[P_WM + 2], prm[P_WM + 3], B0, B1
+    )
 
 
 @njit(cache=True, nogil=True)

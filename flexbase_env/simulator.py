@@ -83,25 +83,35 @@ _OBS_GAM = O.GAMMA_PREV
 _OBS_CLIP = O.OBS_CLIP
 
 
+@njit(cache=True, nogil=True, inline="always")
+def command_terms(Tm, dm0, dm1, t):
+    """:func:`command` on scalars (T_m, d_m, t): (ẍ_cmd,0, ẍ_cmd,1); the batch kernel
+    vectorises it."""
+    sn = sincos(2.0 * np.pi * t / Tm)[0]
+    a = 2.0 * np.pi / (Tm * Tm) * sn if t < Tm else 0.0
+    return a * dm0, a * dm1
+
+
 @njit(cache=True, nogil=True)
 def command(prm, t, xdd):
     """Commanded end-effector acceleration in {X0}, eq. (126); zero after T_m."""
-    Tm = prm[P_TM]
-    if t < Tm:
-        a = 2.0 * np.pi / (Tm * Tm) * sincos(2.0 * np.pi * t / Tm)[0]
-    else:
-        a = 0.0
-    xdd[0] = a * prm[P_DM]
-    xdd[1] = a * prm[P_DM + 1]
+    xdd[0], xdd[1] = command_terms(prm[P_TM], prm[P_DM], prm[P_DM + 1], t)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def desired_relative_terms(Tm, x0, x1, dm0, dm1, t):
+    """:func:`desired_relative` on scalars (T_m, x_rel(0), d_m, t)."""
+    s = min(t / Tm, 1.0)
+    f = s - sincos(2.0 * np.pi * s)[0] / (2.0 * np.pi)
+    return x0 + f * dm0, x1 + f * dm1
 
 
 @njit(cache=True, nogil=True)
 def desired_relative(prm, t, xd):
     """Desired end-effector position in {X0}: the double integral of eq. (126)."""
-    s = min(t / prm[P_TM], 1.0)
-    f = s - sincos(2.0 * np.pi * s)[0] / (2.0 * np.pi)
-    xd[0] = prm[P_XREL0] + f * prm[P_DM]
-    xd[1] = prm[P_XREL0 + 1] + f * prm[P_DM + 1]
+    xd[0], xd[1] = desired_relative_terms(
+        prm[P_TM], prm[P_XREL0], prm[P_XREL0 + 1], prm[P_DM], prm[P_DM + 1], t
+    )
 
 
 @njit(cache=True, nogil=True)

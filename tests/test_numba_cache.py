@@ -76,9 +76,9 @@ def test_editing_a_callee_module_recompiles_the_cached_caller(tmp_path):
     assert list(Path(first["cache"]).rglob("laws.redundancy_law-*.nbi"))  # the caller was cached
     kin = root / "flexbase_env" / "kinematics.py"
     src = kin.read_text()
-    line = "    S[0] = J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1]\n"
+    line = "    s0 = j01 * j12 - j02 * j11\n"  # in null_space_terms, inlined into null_space
     assert src.count(line) == 1
-    kin.write_text(src.replace(line, "    S[0] = -(J[0, 1] * J[1, 2] - J[0, 2] * J[1, 1])\n"))
+    kin.write_text(src.replace(line, "    s0 = -(j01 * j12 - j02 * j11)\n"))
     second = _probe(root, cache)
     assert second["cache"] != first["cache"]
     assert second["out"] != first["out"]  # the edited null space reached the cached law
