@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .config import RewardConfig
+
+#: the speed excess a non-finite joint speed counts as
+SPEED_EXCESS_NONFINITE = 1e6
 
 
 class Reward:
@@ -31,27 +32,6 @@ class Reward:
             if r > 0.0:
                 excess += r * r
         r_e = -self.w_e * ef_norm if math.isfinite(ef_norm) else 0.0
-        r_s = -self.w_s * excess if math.isfinite(excess) else -self.w_s * 1e6
+        r_s = -self.w_s * excess if math.isfinite(excess) else -self.w_s * SPEED_EXCESS_NONFINITE
         r_t = -self.w_t * float(n_remaining)
         return float(r_e), float(r_s), r_t
-
-
-def reward_terms(
-    ef_norm: np.ndarray,
-    thetad: np.ndarray,
-    limit: np.ndarray,
-    n_remaining: np.ndarray,
-    w_e: np.ndarray,
-    w_s: np.ndarray,
-    w_t: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:class:`Reward` for a batch (one row per env; weights and limit per env): the same
-    operations in the same order, so each row equals the single env's terms exactly."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        r = np.abs(thetad) / limit[:, None] - 1.0
-        sq = np.where(r > 0.0, r * r, 0.0)
-        excess = sq[:, 0] + sq[:, 1] + sq[:, 2]
-        r_e = np.where(np.isfinite(ef_norm), -w_e * ef_norm, 0.0)
-        r_s = np.where(np.isfinite(excess), -w_s * excess, -w_s * 1e6)
-    r_t = -w_t * n_remaining.astype(np.float64)
-    return r_e, r_s, r_t

@@ -23,22 +23,13 @@ from gymnasium.vector.utils import batch_space
 
 from . import observation as O
 from .batch_kernel import advance_soa, advance_soa_parallel
+from .batch_task import INFO_KEYS, SCALAR_KEYS, VEC3_KEYS, VEC5_KEYS, step_outputs
 from .env import FlexBaseEnv
 from .params import (
-    D_BNORM,
-    D_EF,
-    D_ERR,
-    D_SIGMA,
-    D_TAU,
-    D_TAUSQ,
-    D_THD_PEAK,
-    D_THDD,
-    D_U,
     N_DIAG,
     N_PARAMS,
 )
 from .simulator import STATUS_NAMES
-from .task import reward_terms
 
 _NAMES = np.array([STATUS_NAMES[i] for i in range(len(STATUS_NAMES))], dtype=object)
 #: keyword arguments of FlexBaseEnv that may be given per env (as a list of num_envs values);
@@ -180,6 +171,16 @@ class FlexBaseVectorEnv(VectorEnv):
         self._add_info(infos, info, i)
 
     @staticmethod
+    def _with_masks(arrays: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+        """``arrays`` (already zero outside ``mask``) with their ``_key`` masks: rows of one
+        fresh array, so that each key's mask is its own."""
+        masks = np.repeat(mask[None, :], len(arrays), axis=0)
+        out = {}
+        for key, m in zip(arrays, masks, strict=True):
+            out[key], out["_" + key] = arrays[key], m
+        return out
+
+    @staticmethod
     def _masked(arrays: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
         """The info arrays with entries outside ``mask`` zeroed (None for objects) and the
         ``_key`` masks, as ``VectorEnv._add_info`` builds them."""
@@ -275,37 +276,41 @@ class FlexBaseVectorEnv(VectorEnv):
             active,
             st,
         )
-        terminated = (st != 0) & active
-        truncated = active & ~terminated & (self._k >= self._n_steps)
-        d = self._diag
-        ef = d[:, D_EF]
-        if self._subtract.any():
-            col = np.clip(self._k - 1, 0, self._ef_base.shape[1] - 1)
-            ef = ef - np.where(self._subtract, self._ef_base[np.arange(n), col], 0.0)
-        remaining = np.where(terminated, self._n_steps - self._k, 0)
-        r_e, r_s, r_t = reward_terms(
-            ef / self._ef_ref, self._x[:, 7:10], self._thd_limit, remaining, *self._w
+        rewards = np.empty(n)
+        terminated = np.empty(n, bool)
+        truncated = np.empty(n, bool)
+        scalars = np.empty((len(SCALAR_KEYS), n))
+        vec3 = np.empty((len(VEC3_KEYS), n, 3))
+        vec5 = np.empty((len(VEC5_KEYS), n, 5))
+        step_outputs(
+            self._x,
+            self._diag,
+            self._k,
+            self._n_steps,
+            st,
+            active,
+            gamma,
+            self._dt,
+            self._thd_limit,
+            self._w,
+            self._ef_ref,
+            self._subtract,
+            self._ef_base,
+            rewards,
+            terminated,
+            truncated,
+            scalars,
+            vec3,
+            vec5,
         )
-        rewards = np.where(active, r_e + r_s + r_t, 0.0)
-        step_info = {
-            "t": self._k * self._dt,
-            "gamma": gamma,
-            "u": d[:, D_U].copy(),
-            "theta_dd_cmd": d[:, D_THDD : D_THDD + 3].copy(),
-            "q": self._x[:, :5].copy(),
-            "qd": self._x[:, 5:].copy(),
-            "tau": d[:, D_TAU : D_TAU + 3].copy(),
-            "tau_sq": d[:, D_TAUSQ].copy(),
-            "thetad_peak": d[:, D_THD_PEAK].copy(),
-            "base_energy": d[:, D_EF].copy(),
-            "tracking_error": d[:, D_ERR].copy(),
-            "B_norm": d[:, D_BNORM].copy(),
-            "sigma_min_J": d[:, D_SIGMA].copy(),
-            "reward_energy": r_e,
-            "reward_speed": r_s,
-            "reward_termination": r_t,
-            "termination_reason": _NAMES[st],
-        }
+        names = _NAMES[st]
+        if not active.all():
+            names[~active] = None
+        parts = dict(zip(SCALAR_KEYS, scalars, strict=True))
+        parts.update(zip(VEC3_KEYS, vec3, strict=True))
+        parts.update(zip(VEC5_KEYS, vec5, strict=True))
+        parts["termination_reason"] = names
+        step_info = {key: parts[key] for key in INFO_KEYS}
         ended = terminated | truncated
         if mode == AutoresetMode.SAME_STEP and ended.any():
             final_obs = np.full(n, None, dtype=object)
@@ -318,7 +323,7 @@ class FlexBaseVectorEnv(VectorEnv):
                 self._reset_env(int(i), None, None, infos)
             ended = np.zeros(n, bool)
         else:
-            infos = self._masked(step_info, active)
+            infos = self._with_masks(step_info, active)
             for i in np.flatnonzero(resetting):
                 self._reset_env(int(i), None, None, infos)
         self._done = np.where(chosen, ended, self._done)
