@@ -81,11 +81,9 @@ def kernel_share(envs, steps: int) -> tuple[float, float]:
     t0 = time.perf_counter()
     for _ in range(steps):
         v._kernel(
-            v._prm,
-            v._x,
-            v._x_prev,
-            v._diag,
-            v._diag_prev,
+            v._P,
+            v._X,
+            v._D,
             v._k,
             g,
             v._hard,

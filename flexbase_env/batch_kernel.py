@@ -636,11 +636,11 @@ _OBS_GAM = O.GAMMA_PREV
 
 
 @njit(**_JIT)
-def _advance_block(
-    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
-):
-    """simulator.advance_batch for one block of rows (the AoS arrays of the vector env)."""
-    n = x.shape[0]
+def _advance_block(P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
+    """simulator.advance_batch for one block: P (N_PARAMS x m), X (N_X x m), D (N_DIAG x m) its
+    structure-of-arrays parameters, state and diagnostics (X, D in place), the other arrays its
+    rows. A fully active block is stepped in place; otherwise its active columns are gathered."""
+    n = X.shape[1]
     idx = np.empty(n, np.int64)
     m = 0
     for i in range(n):
@@ -651,82 +651,131 @@ def _advance_block(
             status[i] = OK
     if m == 0:
         return
-    npar = prm.shape[1]
-    P = np.empty((npar, m))
-    X = np.empty((N_X, m))
-    D = np.empty((N_DIAG, m))
-    kk = np.empty(m, np.int64)
-    gm = np.empty(m)
-    hl = np.empty(m)
-    tol = np.empty(m)
+    full = m == n
+    if full:
+        Pc, Xc, Dc, kk, gm, hl, tol = P, X, D, k, gamma, hard_limit, sigma_tol
+    else:
+        Pc = np.empty((P.shape[0], m))
+        Xc = np.empty((N_X, m))
+        Dc = np.empty((N_DIAG, m))
+        kk = np.empty(m, np.int64)
+        gm = np.empty(m)
+        hl = np.empty(m)
+        tol = np.empty(m)
+        for r in range(P.shape[0]):
+            for jj in range(m):
+                Pc[r, jj] = P[r, idx[jj]]
+        for r in range(N_X):
+            for jj in range(m):
+                Xc[r, jj] = X[r, idx[jj]]
+        for r in range(N_DIAG):
+            for jj in range(m):
+                Dc[r, jj] = D[r, idx[jj]]
+        for jj in range(m):
+            i = idx[jj]
+            kk[jj] = k[i]
+            gm[jj] = gamma[i]
+            hl[jj] = hard_limit[i]
+            tol[jj] = sigma_tol[i]
+    Xp = Xc.copy()  # the last finite state and readings, restored after a non-finite step
+    Dp = Dc.copy()
     alive = np.ones(m, np.bool_)
     st = np.empty(m, np.int64)
+    _step_block(Pc, Xc, Dc, kk, gm, hl, tol, alive, st)
     for jj in range(m):
-        i = idx[jj]
-        for r in range(npar):
-            P[r, jj] = prm[i, r]
+        if st[jj] == NON_FINITE:
+            for r in range(N_X):
+                Xc[r, jj] = Xp[r, jj]
+            for r in range(D_EF, D_GAMMA):
+                Dc[r, jj] = Dp[r, jj]
+            for r in range(N_DIAG):
+                if not np.isfinite(Dc[r, jj]):
+                    Dc[r, jj] = Dp[r, jj]
+            Dc[D_GAMMA, jj] = gm[jj]
+    if not full:
         for r in range(N_X):
-            X[r, jj] = x[i, r]
-            x_prev[i, r] = x[i, r]
+            for jj in range(m):
+                X[r, idx[jj]] = Xc[r, jj]
         for r in range(N_DIAG):
-            D[r, jj] = diag[i, r]
-            diag_prev[i, r] = diag[i, r]
-        kk[jj] = k[i]
-        gm[jj] = gamma[i]
-        hl[jj] = hard_limit[i]
-        tol[jj] = sigma_tol[i]
-    _step_block(P, X, D, kk, gm, hl, tol, alive, st)
+            for jj in range(m):
+                D[r, idx[jj]] = Dc[r, jj]
     for jj in range(m):
         i = idx[jj]
         status[i] = st[jj]
-        if st[jj] == NON_FINITE:  # restore the last finite state and its readings
-            for r in range(N_X):
-                X[r, jj] = x_prev[i, r]
-            for r in range(D_EF, D_GAMMA):
-                D[r, jj] = diag_prev[i, r]
-            for r in range(N_DIAG):
-                if not np.isfinite(D[r, jj]):
-                    D[r, jj] = diag_prev[i, r]
-            D[D_GAMMA, jj] = gm[jj]
-        for r in range(N_X):
-            x[i, r] = X[r, jj]
-        for r in range(N_DIAG):
-            diag[i, r] = D[r, jj]
-        thdmax = P[P_THDMAX, jj]
+        thdmax = Pc[P_THDMAX, jj]
         o = obs[i]
         for r in range(3):
-            o[_OBS_SPEED + r] = _clip(X[N + 2 + r, jj] / thdmax)
-            o[_OBS_THD + r] = _clip(X[N + 2 + r, jj])
-            o[_OBS_TH + r] = _clip(X[2 + r, jj])
+            o[_OBS_SPEED + r] = _clip(Xc[N + 2 + r, jj] / thdmax)
+            o[_OBS_THD + r] = _clip(Xc[N + 2 + r, jj])
+            o[_OBS_TH + r] = _clip(Xc[2 + r, jj])
         for r in range(2):
-            o[_OBS_P + r] = _clip(X[r, jj] - P[P_QNOM + r, jj])
-            o[_OBS_PD + r] = _clip(X[N + r, jj])
-            o[_OBS_XDD + r] = _clip(D[D_XDD + r, jj])
-        o[_OBS_EF] = _clip(D[D_EF, jj] / ef_ref[i])
-        o[_OBS_B] = _clip(D[D_BNORM, jj])
-        o[_OBS_SIG] = _clip(D[D_SIGMA, jj])
-        o[_OBS_GAM] = _clip(D[D_GAMMA, jj])
+            o[_OBS_P + r] = _clip(Xc[r, jj] - Pc[P_QNOM + r, jj])
+            o[_OBS_PD + r] = _clip(Xc[N + r, jj])
+            o[_OBS_XDD + r] = _clip(Dc[D_XDD + r, jj])
+        o[_OBS_EF] = _clip(Dc[D_EF, jj] / ef_ref[i])
+        o[_OBS_B] = _clip(Dc[D_BNORM, jj])
+        o[_OBS_SIG] = _clip(Dc[D_SIGMA, jj])
+        o[_OBS_GAM] = _clip(Dc[D_GAMMA, jj])
         k[i] += 1
 
 
 BLOCK = 128  # envs per block: the work arrays of a block stay in the L2 cache
 
 
+# --- the blocked structure-of-arrays layout ---------------------------------------------------
+# A batch quantity of ``rows`` entries per env (parameters, state, diagnostics) is one flat
+# vector: block b (envs lo .. hi-1, lo = b·BLOCK) occupies entries rows·lo .. rows·hi − 1 as a
+# C-ordered (rows, hi − lo) matrix, so each block is a contiguous structure of arrays.
+
+
+@njit(**_INL)
+def soa_block(flat, n, lo, hi):
+    """The (rows, hi − lo) matrix of the block of envs lo .. hi − 1 (a view)."""
+    rows = flat.shape[0] // n
+    return flat[rows * lo : rows * hi].reshape((rows, hi - lo))
+
+
+def to_soa(a: np.ndarray) -> np.ndarray:
+    """An (n, rows) array, one row per env, in the blocked structure-of-arrays layout."""
+    n, rows = a.shape
+    out = np.empty(n * rows)
+    for lo in range(0, n, BLOCK):
+        hi = min(lo + BLOCK, n)
+        out[rows * lo : rows * hi] = a[lo:hi].T.ravel()
+    return out
+
+
+def from_soa(flat: np.ndarray, n: int) -> np.ndarray:
+    """The inverse of :func:`to_soa`: an (n, rows) copy."""
+    rows = flat.shape[0] // n
+    out = np.empty((n, rows))
+    for lo in range(0, n, BLOCK):
+        hi = min(lo + BLOCK, n)
+        out[lo:hi] = flat[rows * lo : rows * hi].reshape(rows, hi - lo).T
+    return out
+
+
+def soa_column(flat: np.ndarray, n: int, i: int) -> np.ndarray:
+    """The entries of env ``i`` (a writable strided view)."""
+    rows = flat.shape[0] // n
+    lo = (i // BLOCK) * BLOCK
+    width = min(lo + BLOCK, n) - lo
+    start = rows * lo + i - lo
+    return flat[start : start + rows * width : width]
+
+
 @njit(**_JIT)
-def advance_soa(
-    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
-):
-    """:func:`flexbase_env.simulator.advance_batch` (same arguments, same results to rounding)
-    by the structure-of-arrays kernel, in blocks of :data:`BLOCK` envs."""
-    n = x.shape[0]
+def advance_soa(P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
+    """:func:`flexbase_env.simulator.advance_batch` (same results bit for bit) by the
+    structure-of-arrays kernel, in blocks of :data:`BLOCK` envs. P, X, D: the parameters, state
+    and diagnostics in the blocked layout (:func:`to_soa`); X, D, k, obs, status in place."""
+    n = k.shape[0]
     for lo in range(0, n, BLOCK):
         hi = min(lo + BLOCK, n)
         _advance_block(
-            prm[lo:hi],
-            x[lo:hi],
-            x_prev[lo:hi],
-            diag[lo:hi],
-            diag_prev[lo:hi],
+            soa_block(P, n, lo, hi),
+            soa_block(X, n, lo, hi),
+            soa_block(D, n, lo, hi),
             k[lo:hi],
             gamma[lo:hi],
             hard_limit[lo:hi],
@@ -739,21 +788,17 @@ def advance_soa(
 
 
 @njit(cache=True, nogil=True, fastmath=False, error_model="numpy", parallel=True)
-def advance_soa_parallel(
-    prm, x, x_prev, diag, diag_prev, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status
-):
+def advance_soa_parallel(P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
     """:func:`advance_soa` with the blocks spread over numba's threads (``prange``)."""
-    n = x.shape[0]
+    n = k.shape[0]
     nb = (n + BLOCK - 1) // BLOCK
     for b in prange(nb):
         lo = b * BLOCK
         hi = min(lo + BLOCK, n)
         _advance_block(
-            prm[lo:hi],
-            x[lo:hi],
-            x_prev[lo:hi],
-            diag[lo:hi],
-            diag_prev[lo:hi],
+            soa_block(P, n, lo, hi),
+            soa_block(X, n, lo, hi),
+            soa_block(D, n, lo, hi),
             k[lo:hi],
             gamma[lo:hi],
             hard_limit[lo:hi],

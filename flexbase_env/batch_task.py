@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .batch_kernel import BLOCK, soa_block
 from .params import (
     D_BNORM,
     D_EF,
@@ -46,33 +47,33 @@ SCALAR_KEYS: tuple[str, ...] = (
 #: the 3-vector entries (``vec3[j]`` of shape (n, 3)) and the 5-vector entries (``vec5[j]``)
 VEC3_KEYS: tuple[str, ...] = ("theta_dd_cmd", "tau")
 VEC5_KEYS: tuple[str, ...] = ("q", "qd")
-#: the keys of the step ``info``, in the single env's order
-INFO_KEYS: tuple[str, ...] = (
-    "t",
-    "gamma",
-    "u",
-    "theta_dd_cmd",
-    "q",
-    "qd",
-    "tau",
-    "tau_sq",
-    "thetad_peak",
-    "base_energy",
-    "tracking_error",
-    "B_norm",
-    "sigma_min_J",
-    "reward_energy",
-    "reward_speed",
-    "reward_termination",
-    "termination_reason",
-)
+#: the keys of the step ``info`` (those of the single env), in the order the batch builds them
+INFO_KEYS: tuple[str, ...] = (*SCALAR_KEYS, *VEC3_KEYS, *VEC5_KEYS, "termination_reason")
 _T, _GAMMA, _U, _TAUSQ, _PEAK, _EF, _ERR, _BNORM, _SIGMA, _RE, _RS, _RT = range(len(SCALAR_KEYS))
 
 
 @njit(**_JIT)
+def step_inputs(actions, done, chosen, next_step, gamma, active, resetting):
+    """The envs a batched step advances and their γ: ``resetting`` = ended at the last step and
+    ``chosen`` under NextStep autoreset (they reset, ignoring the action), ``active`` = chosen
+    and not resetting, γ = the action clipped to [0, 1] (0 where inactive), as the single env
+    clips it. Returns the first active env with a non-finite action, else −1."""
+    for i in range(actions.shape[0]):
+        r = next_step and done[i] and chosen[i]
+        resetting[i] = r
+        act = chosen[i] and not r
+        active[i] = act
+        g = actions[i]
+        if act and not np.isfinite(g):
+            return i
+        gamma[i] = min(max(g, 0.0), 1.0) if act else 0.0
+    return -1
+
+
+@njit(**_JIT)
 def step_outputs(
-    x,
-    diag,
+    X,
+    D,
     k,
     n_steps,
     status,
@@ -91,13 +92,67 @@ def step_outputs(
     vec3,
     vec5,
 ):
-    """Fill the outputs of one batched step (all arrays have the env index first, but
-    ``weights`` (3 x n: w_E, w_θ, w_term), ``scalars`` (len(SCALAR_KEYS) x n) and ``vec3`` /
-    ``vec5`` (2 x n x 3 / 5)). ``k`` is the step count after the step, ``status`` the kernel's
-    code, ``ef_base`` the baseline E_f(t) rows used where ``subtract``."""
-    n = x.shape[0]
+    """Fill the outputs of one batched step. X, D: state and diagnostics in the blocked
+    structure-of-arrays layout (:func:`flexbase_env.batch_kernel.to_soa`); ``weights`` (3 x n:
+    w_E, w_θ, w_term), ``scalars`` (len(SCALAR_KEYS) x n), ``vec3`` / ``vec5`` (2 x n x 3 / 5);
+    the other arrays have one entry (row) per env. ``k`` is the step count after the step,
+    ``status`` the kernel's code, ``ef_base`` the baseline E_f(t) rows used where ``subtract``."""
+    n = k.shape[0]
     last = ef_base.shape[1] - 1
-    for i in range(n):
+    for lo in range(0, n, BLOCK):
+        hi = min(lo + BLOCK, n)
+        _block_outputs(
+            soa_block(X, n, lo, hi),
+            soa_block(D, n, lo, hi),
+            lo,
+            k,
+            n_steps,
+            status,
+            active,
+            gamma,
+            dt,
+            thd_limit,
+            weights,
+            ef_ref,
+            subtract,
+            ef_base,
+            last,
+            rewards,
+            terminated,
+            truncated,
+            scalars,
+            vec3,
+            vec5,
+        )
+
+
+@njit(**_JIT)
+def _block_outputs(
+    X,
+    D,
+    lo,
+    k,
+    n_steps,
+    status,
+    active,
+    gamma,
+    dt,
+    thd_limit,
+    weights,
+    ef_ref,
+    subtract,
+    ef_base,
+    last,
+    rewards,
+    terminated,
+    truncated,
+    scalars,
+    vec3,
+    vec5,
+):
+    """:func:`step_outputs` for the envs lo .. lo + X.shape[1] − 1 (X, D: their block)."""
+    for c in range(X.shape[1]):
+        i = lo + c
         if not active[i]:
             rewards[i] = 0.0
             terminated[i] = False
@@ -114,13 +169,13 @@ def step_outputs(
         term = status[i] != 0
         terminated[i] = term
         truncated[i] = (not term) and k[i] >= n_steps[i]
-        ef = diag[i, D_EF]
+        ef = D[D_EF, c]
         if subtract[i]:
             ef = ef - ef_base[i, min(max(k[i] - 1, 0), last)]
         ef_norm = ef / ef_ref[i]
         excess = 0.0  # Σ max(0, |θ̇_i|/θ̇_max − 1)², as task.Reward
         for j in range(3):
-            r = abs(x[i, N + 2 + j]) / thd_limit[i] - 1.0
+            r = abs(X[N + 2 + j, c]) / thd_limit[i] - 1.0
             if r > 0.0:
                 excess += r * r
         r_e = -weights[0, i] * ef_norm if np.isfinite(ef_norm) else 0.0
@@ -130,19 +185,19 @@ def step_outputs(
         rewards[i] = r_e + r_s + r_t
         scalars[_T, i] = k[i] * dt[i]
         scalars[_GAMMA, i] = gamma[i]
-        scalars[_U, i] = diag[i, D_U]
-        scalars[_TAUSQ, i] = diag[i, D_TAUSQ]
-        scalars[_PEAK, i] = diag[i, D_THD_PEAK]
-        scalars[_EF, i] = diag[i, D_EF]
-        scalars[_ERR, i] = diag[i, D_ERR]
-        scalars[_BNORM, i] = diag[i, D_BNORM]
-        scalars[_SIGMA, i] = diag[i, D_SIGMA]
+        scalars[_U, i] = D[D_U, c]
+        scalars[_TAUSQ, i] = D[D_TAUSQ, c]
+        scalars[_PEAK, i] = D[D_THD_PEAK, c]
+        scalars[_EF, i] = D[D_EF, c]
+        scalars[_ERR, i] = D[D_ERR, c]
+        scalars[_BNORM, i] = D[D_BNORM, c]
+        scalars[_SIGMA, i] = D[D_SIGMA, c]
         scalars[_RE, i] = r_e
         scalars[_RS, i] = r_s
         scalars[_RT, i] = r_t
         for j in range(3):
-            vec3[0, i, j] = diag[i, D_THDD + j]
-            vec3[1, i, j] = diag[i, D_TAU + j]
+            vec3[0, i, j] = D[D_THDD + j, c]
+            vec3[1, i, j] = D[D_TAU + j, c]
         for j in range(N):
-            vec5[0, i, j] = x[i, j]
-            vec5[1, i, j] = x[i, N + j]
+            vec5[0, i, j] = X[j, c]
+            vec5[1, i, j] = X[N + j, c]

@@ -232,24 +232,10 @@ class FlexBaseEnv(gym.Env):
         self._renderer = None
 
     # ------------------------------------------------------------------ helpers
-    def _bind_state(
-        self,
-        x: np.ndarray,
-        x_prev: np.ndarray,
-        diag: np.ndarray,
-        diag_prev: np.ndarray,
-        obs: np.ndarray,
-    ) -> None:
-        """Keep the state, diagnostics and observation in the given arrays (written in place):
-        :class:`~flexbase_env.vector.FlexBaseVectorEnv` passes rows of its batch arrays, so that
-        ``reset`` fills the batch directly."""
-        self._x, self._x_prev, self._diag, self._diag_prev, self._obs = (
-            x,
-            x_prev,
-            diag,
-            diag_prev,
-            obs,
-        )
+    def _bind_observation(self, obs: np.ndarray) -> None:
+        """Write the observation into ``obs`` (in place): :class:`~flexbase_env.vector.
+        FlexBaseVectorEnv` passes a row of its batch array, so that ``reset`` fills it."""
+        self._obs = obs
 
     def _model_for(self, m: ManeuverConfig) -> FlexBaseModel:
         key = (m.payload_mass, m.robot_initial_deg, m.payload_inertia)

@@ -7,10 +7,11 @@ compiled kernel call per step.
 The physics is the single env's, bit for bit: the structure-of-arrays kernel
 :func:`flexbase_env.batch_kernel.advance_soa` performs the operations of
 :func:`flexbase_env.simulator.advance` (the function :meth:`FlexBaseEnv.step` calls) for all rows
-at once, vectorised across envs. Episode set-up (maneuver, its random draw, the model,
-the parameter vector, the baseline normalisation) is done by one :class:`FlexBaseEnv` per row
-whose state buffers are rows of the batch arrays, so resets are the single env's too. Rewards
-and the ``info`` arrays are computed for the whole batch with numpy.
+at once, vectorised across envs, on a state held in structure-of-arrays form. Episode set-up
+(maneuver, its random draw, the model, the parameter vector, the baseline normalisation) is done
+by one :class:`FlexBaseEnv` per row, whose reset is copied into the batch, so resets are the
+single env's too. Episode ends, rewards and the ``info`` arrays come from one more compiled call
+(:func:`flexbase_env.batch_task.step_outputs`).
 """
 
 from __future__ import annotations
@@ -22,8 +23,15 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import observation as O
-from .batch_kernel import advance_soa, advance_soa_parallel
-from .batch_task import INFO_KEYS, SCALAR_KEYS, VEC3_KEYS, VEC5_KEYS, step_outputs
+from .batch_kernel import N_X, advance_soa, advance_soa_parallel, soa_column
+from .batch_task import (
+    INFO_KEYS,
+    SCALAR_KEYS,
+    VEC3_KEYS,
+    VEC5_KEYS,
+    step_inputs,
+    step_outputs,
+)
 from .env import FlexBaseEnv
 from .params import (
     N_DIAG,
@@ -117,16 +125,15 @@ class FlexBaseVectorEnv(VectorEnv):
             env = FlexBaseEnv(render_mode=render_mode if i == 0 else None, **kw)
             env._models = models.setdefault(env.model_config, {})  # share the model cache
             self.envs.append(env)
-        # one state array for all envs; each sub-env's buffers are its rows
-        self._x = np.zeros((n, 10))
-        self._x_prev = np.zeros((n, 10))
-        self._diag = np.zeros((n, N_DIAG))
-        self._diag_prev = np.zeros((n, N_DIAG))
+        # one structure-of-arrays state for all envs (blocked layout of batch_kernel.to_soa);
+        # the sub-envs reset into their own buffers, copied in by _reset_env, and write their
+        # observation straight into their row of the batch's
+        self._X = np.zeros(n * N_X)
+        self._D = np.zeros(n * N_DIAG)
+        self._P = np.zeros(n * N_PARAMS)
         self._obs = np.zeros((n, O.OBS_DIM), np.float32)
         for i, env in enumerate(self.envs):
-            env._bind_state(
-                self._x[i], self._x_prev[i], self._diag[i], self._diag_prev[i], self._obs[i]
-            )
+            env._bind_observation(self._obs[i])
         cfgs = [env.config for env in self.envs]
         self._hard = np.array([env._hard_limit for env in self.envs])
         self._tol = np.array([c.sigma_min_tol for c in cfgs])
@@ -139,7 +146,6 @@ class FlexBaseVectorEnv(VectorEnv):
             ]
         ).T.copy()
         self._subtract = np.array([c.reward.baseline_subtract for c in cfgs])
-        self._prm = np.zeros((n, N_PARAMS))
         self._k = np.zeros(n, np.int64)
         self._n_steps = np.zeros(n, np.int64)
         self._ef_ref = np.ones(n)
@@ -147,6 +153,9 @@ class FlexBaseVectorEnv(VectorEnv):
         self._status = np.zeros(n, np.int64)
         self._done = np.zeros(n, bool)  # ended at the last step (NextStep: reset at this one)
         self._started = False
+        self._all = np.ones(n, bool)
+        self._no_reason = np.full(n, STATUS_NAMES[0], dtype=object)
+        self._mask_keys = ["_" + key for key in INFO_KEYS]
 
         self.single_action_space = self.envs[0].action_space
         self.action_space = batch_space(self.single_action_space, n)
@@ -157,7 +166,9 @@ class FlexBaseVectorEnv(VectorEnv):
     def _reset_env(self, i: int, seed: int | None, options: dict | None, infos: dict) -> None:
         env = self.envs[i]
         _obs, info = env.reset(seed=seed, options=options)
-        self._prm[i] = env.prm
+        soa_column(self._P, self.num_envs, i)[:] = env.prm
+        soa_column(self._X, self.num_envs, i)[:] = env._x
+        soa_column(self._D, self.num_envs, i)[:] = env._diag
         self._k[i] = 0
         self._n_steps[i] = env.n_steps
         self._ef_ref[i] = env._ef_ref
@@ -169,16 +180,6 @@ class FlexBaseVectorEnv(VectorEnv):
             self._ef_base[i, : env.n_steps] = env._ef_offset
         self._done[i] = False
         self._add_info(infos, info, i)
-
-    @staticmethod
-    def _with_masks(arrays: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
-        """``arrays`` (already zero outside ``mask``) with their ``_key`` masks: rows of one
-        fresh array, so that each key's mask is its own."""
-        masks = np.repeat(mask[None, :], len(arrays), axis=0)
-        out = {}
-        for key, m in zip(arrays, masks, strict=True):
-            out[key], out["_" + key] = arrays[key], m
-        return out
 
     @staticmethod
     def _masked(arrays: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
@@ -244,29 +245,34 @@ class FlexBaseVectorEnv(VectorEnv):
                 f"actions: expected shape ({n}, 1) (one weight γ per env), got {np.shape(actions)}"
             )
         mode = self.autoreset_mode
-        chosen = np.ones(n, bool) if mask is None else np.asarray(mask, bool).reshape(n)
+        chosen = self._all if mask is None else np.asarray(mask, bool).reshape(n)
         if mode == AutoresetMode.DISABLED and (self._done & chosen).any():
             raise RuntimeError(
                 "autoreset_mode='Disabled': reset the envs that ended (indices "
                 f"{np.flatnonzero(self._done & chosen).tolist()}) with "
                 "options['reset_mask']"
             )
-        resetting = self._done & chosen & (mode == AutoresetMode.NEXT_STEP)
-        # NextStep: the envs that ended last step reset, ignoring the action
-        active = chosen & ~resetting
-        gamma = a.reshape(n)
-        bad = ~np.isfinite(gamma) & active
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"actions[{i}]: γ must be a finite number in [0, 1], got {gamma[i]!r}")
-        gamma = np.where(active, np.minimum(np.maximum(gamma, 0.0), 1.0), 0.0)
+        gamma = np.empty(n)
+        active = np.empty(n, bool)
+        resetting = np.empty(n, bool)
+        bad = step_inputs(
+            a.reshape(n),
+            self._done,
+            chosen,
+            mode == AutoresetMode.NEXT_STEP,
+            gamma,
+            active,
+            resetting,
+        )
+        if bad >= 0:
+            raise ValueError(
+                f"actions[{bad}]: γ must be a finite number in [0, 1], got {a.reshape(n)[bad]!r}"
+            )
         st = self._status
         self._kernel(
-            self._prm,
-            self._x,
-            self._x_prev,
-            self._diag,
-            self._diag_prev,
+            self._P,
+            self._X,
+            self._D,
             self._k,
             gamma,
             self._hard,
@@ -283,8 +289,8 @@ class FlexBaseVectorEnv(VectorEnv):
         vec3 = np.empty((len(VEC3_KEYS), n, 3))
         vec5 = np.empty((len(VEC5_KEYS), n, 5))
         step_outputs(
-            self._x,
-            self._diag,
+            self._X,
+            self._D,
             self._k,
             self._n_steps,
             st,
@@ -303,14 +309,10 @@ class FlexBaseVectorEnv(VectorEnv):
             vec3,
             vec5,
         )
-        names = _NAMES[st]
+        names = _NAMES[st] if st.any() else self._no_reason.copy()
         if not active.all():
             names[~active] = None
-        parts = dict(zip(SCALAR_KEYS, scalars, strict=True))
-        parts.update(zip(VEC3_KEYS, vec3, strict=True))
-        parts.update(zip(VEC5_KEYS, vec5, strict=True))
-        parts["termination_reason"] = names
-        step_info = {key: parts[key] for key in INFO_KEYS}
+        step_info = dict(zip(INFO_KEYS, (*scalars, *vec3, *vec5, names), strict=True))
         ended = terminated | truncated
         if mode == AutoresetMode.SAME_STEP and ended.any():
             final_obs = np.full(n, None, dtype=object)
@@ -323,22 +325,31 @@ class FlexBaseVectorEnv(VectorEnv):
                 self._reset_env(int(i), None, None, infos)
             ended = np.zeros(n, bool)
         else:
-            infos = self._with_masks(step_info, active)
-            for i in np.flatnonzero(resetting):
-                self._reset_env(int(i), None, None, infos)
-        self._done = np.where(chosen, ended, self._done)
+            infos = dict(step_info)
+            masks = np.repeat(active[None, :], len(INFO_KEYS), axis=0)
+            infos.update(zip(self._mask_keys, masks, strict=True))
+            if resetting.any():
+                for i in np.flatnonzero(resetting):
+                    self._reset_env(int(i), None, None, infos)
+        self._done = ended if mask is None else np.where(chosen, ended, self._done)
         if self.render_mode is not None and active[0]:
-            env0 = self.envs[0]
-            env0._k = int(self._k[0])
-            env0._ee_trace.append(env0.model.ee_position_inertial(self._x[0, :5]))
+            env0 = self._sync_env0()
+            env0._ee_trace.append(env0.model.ee_position_inertial(env0._x[:5]))
         return self._obs.copy(), rewards, terminated, truncated, infos
+
+    def _sync_env0(self) -> FlexBaseEnv:
+        """Env 0 with the batch's current state, step count and diagnostics (for render)."""
+        env0 = self.envs[0]
+        env0._k = int(self._k[0])
+        env0._x[:] = soa_column(self._X, self.num_envs, 0)
+        env0._diag[:] = soa_column(self._D, self.num_envs, 0)
+        return env0
 
     def render(self):
         """The frame of env 0 (``render_mode="rgb_array"``), else None."""
         if self.render_mode != "rgb_array":
             return None
-        self.envs[0]._k = int(self._k[0])
-        return self.envs[0].render()
+        return self._sync_env0().render()
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:

@@ -15,7 +15,13 @@ import pytest
 from numba import njit
 
 import flexbase_env  # noqa: F401  (registers the envs)
-from flexbase_env.batch_kernel import advance_soa, advance_soa_parallel
+from flexbase_env.batch_kernel import (
+    advance_soa,
+    advance_soa_parallel,
+    from_soa,
+    soa_column,
+    to_soa,
+)
 from flexbase_env.kinematics import pinv_2x3
 from flexbase_env.params import P_NCTRL, P_NSUB
 from flexbase_env.schedule import run_schedule, run_schedules_soa
@@ -87,16 +93,22 @@ def _vector_state(env_id, maneuvers, seed=0, **kw):
     )
     ve.reset(seed=seed)
     u = ve.unwrapped
-    arrays = dict(x=u._x, xp=u._x_prev, d=u._diag, dp=u._diag_prev, k=u._k, obs=u._obs)
-    fixed = (u._prm.copy(), u._hard, u._tol, u._ef_ref)
+    x, d = from_soa(u._X, n), from_soa(u._D, n)
+    arrays = dict(x=x, xp=x.copy(), d=d, dp=d.copy(), k=u._k, obs=u._obs)
+    fixed = (from_soa(u._P, n), u._hard, u._tol, u._ef_ref)
     ve.close()
     return n, fixed, arrays
 
 
 def _run_both(kernel, n, fixed, arrays, steps, rng, corrupt=None):
+    """The scalar kernel (rows per env) and the batch kernel (blocked structure of arrays)
+    from the same start: state, diagnostics, step counts, observations and status equal
+    after every step."""
     prm, hard, tol, ef_ref = fixed
     a = {k: v.copy() for k, v in arrays.items()}
-    b = {k: v.copy() for k, v in arrays.items()}
+    b = dict(X=to_soa(a["x"]), D=to_soa(a["d"]), k=a["k"].copy(), obs=a["obs"].copy())
+    P = to_soa(prm)
+    np.testing.assert_array_equal(from_soa(P, n), prm)  # the layout round trip
     act_a = np.ones(n, bool)
     act_a[1] = False  # an inactive row is left untouched
     act_b = act_a.copy()
@@ -106,28 +118,33 @@ def _run_both(kernel, n, fixed, arrays, steps, rng, corrupt=None):
     seen = set()
     for t in range(steps):
         if corrupt is not None and t == corrupt:
-            for s in (a, b):
-                s["x"][2, 6] = np.nan  # a non-finite state: restored by both kernels
+            a["x"][2, 6] = np.nan  # a non-finite state: restored by both kernels
+            soa_column(b["X"], n, 2)[6] = np.nan
         g = 10 ** rng.uniform(-4, 0, n)
-        for s, act, st, f in ((a, act_a, st_a, advance_batch), (b, act_b, st_b, kernel)):
-            f(
-                prm,
-                s["x"],
-                s["xp"],
-                s["d"],
-                s["dp"],
-                s["k"],
-                g,
-                hard,
-                tol,
-                ef_ref,
-                s["obs"],
-                act,
-                st,
-            )
-        for key in a:
-            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key} at step {t}")
-        np.testing.assert_array_equal(st_a, st_b, err_msg=f"status at step {t}")
+        advance_batch(
+            prm,
+            a["x"],
+            a["xp"],
+            a["d"],
+            a["dp"],
+            a["k"],
+            g,
+            hard,
+            tol,
+            ef_ref,
+            a["obs"],
+            act_a,
+            st_a,
+        )
+        kernel(P, b["X"], b["D"], b["k"], g, hard, tol, ef_ref, b["obs"], act_b, st_b)
+        for key, va, vb in (
+            ("x", a["x"], from_soa(b["X"], n)),
+            ("diag", a["d"], from_soa(b["D"], n)),
+            ("k", a["k"], b["k"]),
+            ("obs", a["obs"], b["obs"]),
+            ("status", st_a, st_b),
+        ):
+            np.testing.assert_array_equal(va, vb, err_msg=f"{key} at step {t}")
         seen.update(int(v) for v in st_a[act_a])
         ended |= act_a & (st_a != OK)
         act_a &= st_a == OK
