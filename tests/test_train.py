@@ -354,13 +354,16 @@ def test_mix_allocation_shares():
 def test_log_gamma_vec_action_reaches_the_batched_env():
     from flexbase.train.wrappers import LogGammaVecAction
 
+    from flexbase_env.batch_kernel import soa_column
+    from flexbase_env.params import D_GAMMA
     from flexbase_env.sb3 import FlexBaseSB3VecEnv
 
     venv = LogGammaVecAction(FlexBaseSB3VecEnv(2, maneuver=["T", "Y"]), GMIN)
     assert venv.action_space.low[0] == -1 and venv.action_space.high[0] == 1
     venv.reset()
     venv.step(np.array([[-1.0], [0.5]], np.float32))
-    g = [e._diag[15] for e in venv.venv.venv.envs]  # D_GAMMA: the γ the kernel applied
+    batch = venv.venv.venv  # the FlexBaseVectorEnv; D_GAMMA: the γ the kernel applied
+    g = [soa_column(batch._D, 2, i)[D_GAMMA] for i in range(2)]
     np.testing.assert_allclose(g, [GMIN, GMIN**0.25], rtol=1e-6)
 
 
