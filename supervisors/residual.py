@@ -1,17 +1,28 @@
 """A learned correction on a thesis fuzzy supervisor (causal; trained by CMA-ES).
 
-    γ = clip(γ_fuzzy(o) · 10^(s · tanh(wᵀ φ(o) + c)), γ_min, 1)
+    γ = clip(γ_fuzzy(o) · 10^(s · tanh(f(φ))), γ_min, 1),   f(φ) = wᵀφ + c [+ vᵀ tanh(Aφ + b)]
 
 γ_fuzzy is one of the thesis' fuzzy cases (§7.3, Table V) evaluated on the same observation o,
-φ(o) the standardised features of :func:`features` (the observation without γ_prev, plus the
-logarithms of the normalised base energy and of the commanded end-effector acceleration, so
-that low- and high-energy maneuvers are told apart early), and (w, c) a linear layer learned
-by :mod:`flexbase.train.residual_es`: CMA-ES on the per-maneuver energy ratio to the best
-qualified thesis competitor. With w = 0, c = 0 the supervisor *is* the fuzzy case, so training
-starts from a thesis supervisor and the correction is bounded by ``scale`` decades.
+φ the standardised features of :func:`features` and f a linear layer (w, c), optionally plus a
+hidden layer of ``hidden`` tanh units (A, b, v), learned by :mod:`flexbase.train.residual_es`:
+CMA-ES on the per-maneuver energy ratio to the best qualified thesis competitor. With all
+parameters 0 the supervisor *is* the fuzzy case, so training starts from a thesis supervisor and
+the correction is bounded by ``scale`` decades.
+
+Feature sets (:data:`FEATURE_SETS`):
+
+* ``current`` (21): the observation without γ_prev, plus log10 of the normalised base energy
+  E_f/Ē_f and of |ẍ_cmd| (per component), so that low- and high-energy maneuvers are told apart.
+* ``stateful`` (25): ``current`` plus four causal summaries of the episode so far (only its past
+  and present, the operator assumption of §4.2): the running maxima of log10 E_f/Ē_f, of
+  log10 |ẍ_cmd| (both components) and of max_i |speed_ratio_i|, and the step index k of the
+  episode (0 at the first observation). The running state lives in :class:`FeatureState`,
+  reset at each env's episode start (``predict(..., episode_start=...)``).
 
 The parameters live in one JSON file (``policy.json`` of a run directory), loaded by
-:meth:`ResidualFuzzy.from_file` (registry type ``residual``).
+:meth:`ResidualFuzzy.from_file` (registry type ``residual``). Format ``/2`` stores the feature
+set, the hidden width and the flat parameter vector; format ``/1`` files (linear, ``current``,
+the first shipped policy) load and behave as before.
 """
 
 from __future__ import annotations
@@ -28,34 +39,102 @@ from flexbase_env import observation as O
 from .base import Supervisor
 from .fuzzy import CASES, FuzzySupervisor
 
-FORMAT = "flexbase-residual-fuzzy/1"
-#: the observation entries φ uses (everything but γ_prev), then log10 of E_f/Ē_f and of |ẍ_cmd|
-N_FEATURES = O.GAMMA_PREV + 3
+FORMAT = "flexbase-residual-fuzzy/2"
+FORMAT_V1 = "flexbase-residual-fuzzy/1"
+#: feature set → number of features (see the module docstring)
+FEATURE_SETS: dict[str, int] = {"current": O.GAMMA_PREV + 3, "stateful": O.GAMMA_PREV + 7}
+#: the ``current`` features: the observation entries but γ_prev, log10 E_f/Ē_f and log10 |ẍ_cmd|
+N_FEATURES = FEATURE_SETS["current"]
+#: the largest hidden width accepted
+MAX_HIDDEN = 64
 _LOG_FLOOR = 1e-6
+_EF, _XDD = O.GAMMA_PREV, slice(O.GAMMA_PREV + 1, O.GAMMA_PREV + 3)  # columns of the logs in φ
 
 
-def features(obs: np.ndarray) -> np.ndarray:
-    """φ(o) before standardisation, shape (n_envs, :data:`N_FEATURES`)."""
+def n_params(n_features: int, hidden: int) -> int:
+    """Length of the parameter vector z = (w, c, A (row-major), b, v)."""
+    return n_features + 1 + hidden * (n_features + 2)
+
+
+class FeatureState:
+    """The running state of the ``stateful`` features for a batch of ``n`` envs: maxima of
+    (log10 E_f/Ē_f, log10 |ẍ_cmd|, max |speed_ratio|) and the step index of each episode."""
+
+    def __init__(self, n: int) -> None:
+        self.max = np.full((n, 3), -np.inf)
+        self.step = np.zeros(n)
+
+    @property
+    def n(self) -> int:
+        return self.step.shape[0]
+
+    def reset(self, indices: np.ndarray | None = None) -> None:
+        """Start new episodes in envs ``indices`` (all if None)."""
+        idx = slice(None) if indices is None else np.asarray(indices, dtype=int)
+        self.max[idx] = -np.inf
+        self.step[idx] = 0.0
+
+
+def features(
+    obs: np.ndarray, state: FeatureState | None = None, feature_set: str = "current"
+) -> np.ndarray:
+    """φ(o) before standardisation, shape (n_envs, FEATURE_SETS[feature_set]). For ``stateful``
+    ``state`` (of n_envs rows) is advanced by this observation: call once per env step."""
     o = np.asarray(obs, np.float64)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         ef = np.log10(np.maximum(np.abs(o[:, O.BASE_ENERGY : O.BASE_ENERGY + 1]), _LOG_FLOOR))
         xdd = np.log10(np.maximum(np.abs(o[:, O.XDD_CMD]), _LOG_FLOOR))
-    return np.concatenate([o[:, : O.GAMMA_PREV], ef, xdd], axis=1)
+    phi = np.concatenate([o[:, : O.GAMMA_PREV], ef, xdd], axis=1)
+    if feature_set == "current":
+        return phi
+    if feature_set != "stateful":
+        raise ValueError(f"feature_set must be one of {list(FEATURE_SETS)}; got {feature_set!r}")
+    if state is None or state.n != o.shape[0]:
+        raise ValueError(f"the stateful features need a FeatureState of {o.shape[0]} envs")
+    now = np.stack(
+        [phi[:, _EF], phi[:, _XDD].max(axis=1), np.abs(o[:, O.SPEED_RATIO]).max(axis=1)], axis=1
+    )
+    state.max = np.fmax(state.max, now)  # NaN (never from the env) does not poison the maxima
+    out = np.concatenate([phi, state.max, state.step[:, None]], axis=1)
+    state.step = state.step + 1.0
+    return out
+
+
+def correction(
+    phi: np.ndarray, Z: np.ndarray, rows: np.ndarray, hidden: int, scale: float
+) -> np.ndarray:
+    """log10 of the factor on the fuzzy γ, s · tanh(f(φ)) in [-s, s], for standardised φ
+    (n_envs, F) and env i driven by the parameter row Z[rows[i]] (Z: (n_candidates, n_params));
+    non-finite entries of φ count as 0 (the feature mean)."""
+    phi = np.where(np.isfinite(phi), phi, 0.0)
+    nf = phi.shape[1]
+    Zr = Z[rows]
+    f = np.einsum("ij,ij->i", phi, Zr[:, :nf]) + Zr[:, nf]
+    if hidden:
+        lo = nf + 1
+        A = Zr[:, lo : lo + hidden * nf].reshape(-1, hidden, nf)
+        b = Zr[:, lo + hidden * nf : lo + hidden * (nf + 1)]
+        v = Zr[:, lo + hidden * (nf + 1) :]
+        f = f + np.einsum("ik,ik->i", np.tanh(np.einsum("ikj,ij->ik", A, phi) + b), v)
+    return scale * np.tanh(f)
 
 
 class ResidualFuzzy(Supervisor):
-    """γ of the module docstring. Args: ``base_case`` (a Table V case), ``weights`` (w,
-    :data:`N_FEATURES`), ``bias`` (c), ``mean``/``std`` (the standardisation of φ), ``scale``
-    (s, decades, > 0), ``gamma_min`` (lower clip, in (0, 1)), ``speed_limit_deg_s`` of the
-    fuzzy base (default the thesis' 135 °/s)."""
+    """γ of the module docstring. Args: ``base_case`` (a Table V case), ``params`` (z of
+    :func:`n_params`), ``mean``/``std`` (the standardisation of φ), ``feature_set`` (a key of
+    :data:`FEATURE_SETS`), ``hidden`` (0 … :data:`MAX_HIDDEN` tanh units), ``scale`` (s,
+    decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``speed_limit_deg_s`` of the
+    fuzzy base (default the thesis' 135 °/s). Stateful when ``feature_set`` is ``stateful``."""
 
     def __init__(
         self,
         base_case: str,
-        weights: Any,
-        bias: float,
+        params: Any,
         mean: Any,
         std: Any,
+        *,
+        feature_set: str = "current",
+        hidden: int = 0,
         scale: float = 1.0,
         gamma_min: float = 1e-5,
         speed_limit_deg_s: float | None = None,
@@ -63,44 +142,82 @@ class ResidualFuzzy(Supervisor):
     ) -> None:
         if base_case not in CASES:
             raise ValueError(f"base_case must be one of {sorted(CASES)}; got {base_case!r}")
+        if feature_set not in FEATURE_SETS:
+            raise ValueError(
+                f"feature_set must be one of {list(FEATURE_SETS)}; got {feature_set!r}"
+            )
+        if isinstance(hidden, bool) or not isinstance(hidden, int) or not 0 <= hidden <= MAX_HIDDEN:
+            raise ValueError(f"hidden: must be an integer in [0, {MAX_HIDDEN}], got {hidden!r}")
+        nf = FEATURE_SETS[feature_set]
         vecs = {}
-        for name, v in (("weights", weights), ("mean", mean), ("std", std)):
+        for name, v, size in (
+            ("params", params, n_params(nf, hidden)),
+            ("mean", mean, nf),
+            ("std", std, nf),
+        ):
             a = np.asarray(v, np.float64).reshape(-1)
-            if a.shape != (N_FEATURES,) or not np.isfinite(a).all():
-                raise ValueError(f"{name}: expected {N_FEATURES} finite numbers, got {np.shape(v)}")
+            if a.shape != (size,) or not np.isfinite(a).all():
+                raise ValueError(f"{name}: expected {size} finite numbers, got {np.shape(v)}")
             vecs[name] = a
         if not (vecs["std"] > 0).all():
             raise ValueError("std: every entry must be > 0")
-        for name, v, lo, hi in (("bias", bias, -1e6, 1e6), ("scale", scale, 0.0, 10.0)):
-            if not (math.isfinite(float(v)) and lo <= float(v) <= hi):
-                raise ValueError(f"{name}: must be a finite number in [{lo}, {hi}], got {v!r}")
+        if not (math.isfinite(float(scale)) and 0.0 < float(scale) <= 10.0):
+            raise ValueError(f"scale: must be a finite number in (0, 10], got {scale!r}")
         if not (0.0 < float(gamma_min) < 1.0):
             raise ValueError(f"gamma_min: must be in (0, 1), got {gamma_min!r}")
         kw = {} if speed_limit_deg_s is None else {"speed_limit_deg_s": speed_limit_deg_s}
         self.base = FuzzySupervisor.from_case(base_case, **kw)
-        self.base_case = base_case
-        self.w, self.mean, self.std = vecs["weights"], vecs["mean"], vecs["std"]
-        self.c, self.scale, self.gamma_min = float(bias), float(scale), float(gamma_min)
+        self.base_case, self.feature_set, self.hidden = base_case, feature_set, hidden
+        self.params, self.mean, self.std = vecs["params"], vecs["mean"], vecs["std"]
+        self.scale, self.gamma_min = float(scale), float(gamma_min)
         self.info = dict(info or {})
+        self._state: FeatureState | None = None
 
-    def correction(self, obs: np.ndarray) -> np.ndarray:
-        """log10 of the factor on the fuzzy γ, in [-scale, scale]."""
-        phi = (features(obs) - self.mean) / self.std
-        phi = np.where(np.isfinite(phi), phi, 0.0)
-        return self.scale * np.tanh(phi @ self.w + self.c)
+    @property
+    def n_features(self) -> int:
+        return FEATURE_SETS[self.feature_set]
+
+    @property
+    def w(self) -> np.ndarray:
+        """The linear weights w."""
+        return self.params[: self.n_features]
+
+    @property
+    def c(self) -> float:
+        """The bias c."""
+        return float(self.params[self.n_features])
+
+    @property
+    def stateful(self) -> bool:
+        return self.feature_set == "stateful"
+
+    # --- the episode state ------------------------------------------------------------------
+    def reset(self) -> None:
+        self._state = None
+
+    def _reset_envs(self, indices: np.ndarray) -> None:
+        if self._state is not None and indices.size and int(indices.max()) < self._state.n:
+            self._state.reset(indices)
+        else:  # a batch of another size starts: fresh state at the next step
+            self._state = None
+
+    def _features(self, obs: np.ndarray) -> np.ndarray:
+        if self.stateful and (self._state is None or self._state.n != obs.shape[0]):
+            self._state = FeatureState(obs.shape[0])
+        return features(obs, self._state, self.feature_set)
 
     def _gamma(self, obs: np.ndarray) -> np.ndarray:
-        base = np.asarray(self.base._gamma(obs), np.float64)
-        return np.clip(base * 10.0 ** self.correction(obs), self.gamma_min, 1.0)
+        return gamma_batch(self, obs, self._features(obs), self.params[None, :], None)
 
     # --- the policy file -------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         return {
             "format": FORMAT,
             "base_case": self.base_case,
+            "feature_set": self.feature_set,
+            "hidden": self.hidden,
             "speed_limit_deg_s": self.base.speed_limit_deg_s,
-            "weights": self.w.tolist(),
-            "bias": self.c,
+            "params": self.params.tolist(),
             "mean": self.mean.tolist(),
             "std": self.std.tolist(),
             "scale": self.scale,
@@ -109,13 +226,42 @@ class ResidualFuzzy(Supervisor):
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write the policy JSON atomically."""
+        """Write the policy JSON (format /2) atomically."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(self.to_dict(), indent=1), encoding="utf-8")
         tmp.replace(path)
         return path
+
+    @classmethod
+    def from_dict(cls, data: Any) -> ResidualFuzzy:
+        """A policy from the JSON dict of either format (ValueError naming the bad key)."""
+        if not isinstance(data, dict) or data.get("format") not in (FORMAT, FORMAT_V1):
+            raise ValueError(f"format must be {FORMAT!r} or {FORMAT_V1!r}")
+        v1 = data["format"] == FORMAT_V1
+        keys = ("base_case", "mean", "std", "scale", "gamma_min")
+        keys += ("weights", "bias") if v1 else ("params", "feature_set", "hidden")
+        missing = [k for k in keys if k not in data]
+        if missing:
+            raise ValueError(f"missing keys {missing}")
+        if v1:  # linear on the current features: z = (w, c)
+            w = np.asarray(data["weights"], np.float64).reshape(-1)
+            if w.shape != (N_FEATURES,):
+                raise ValueError(f"weights: expected {N_FEATURES} finite numbers, got {w.shape}")
+            arch = {"params": np.append(w, float(data["bias"]))}
+        else:
+            arch = {k: data[k] for k in ("params", "feature_set", "hidden")}
+        return cls(
+            data["base_case"],
+            mean=data["mean"],
+            std=data["std"],
+            scale=data["scale"],
+            gamma_min=data["gamma_min"],
+            speed_limit_deg_s=data.get("speed_limit_deg_s"),
+            info=data.get("info"),
+            **arch,
+        )
 
     @classmethod
     def from_file(cls, path: str | Path) -> ResidualFuzzy:
@@ -127,20 +273,25 @@ class ResidualFuzzy(Supervisor):
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise ValueError(f"{path}: not a readable residual-fuzzy policy ({exc})") from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise ValueError(f"{path}: format must be {FORMAT!r}")
-        keys = ("base_case", "weights", "bias", "mean", "std", "scale", "gamma_min")
-        missing = [k for k in keys if k not in data]
-        if missing:
-            raise ValueError(f"{path}: missing keys {missing}")
         try:
-            return cls(
-                **{k: data[k] for k in keys},
-                speed_limit_deg_s=data.get("speed_limit_deg_s"),
-                info=data.get("info"),
-            )
-        except ValueError as exc:
+            return cls.from_dict(data)
+        except (ValueError, TypeError) as exc:
             raise ValueError(f"{path}: {exc}") from None
 
     def __repr__(self) -> str:
-        return f"ResidualFuzzy(base_case={self.base_case!r}, scale={self.scale})"
+        return (
+            f"ResidualFuzzy(base_case={self.base_case!r}, feature_set={self.feature_set!r}, "
+            f"hidden={self.hidden}, scale={self.scale})"
+        )
+
+
+def gamma_batch(
+    pol: ResidualFuzzy, obs: np.ndarray, phi: np.ndarray, Z: np.ndarray, rows: np.ndarray | None
+) -> np.ndarray:
+    """γ of ``pol``'s architecture (base case, standardisation, hidden, scale, clip) for the
+    raw features ``phi`` of ``obs`` with env i driven by parameter row Z[rows[i]] (rows None:
+    all by row 0). The one formula of the supervisor and of the trainer's candidate batches."""
+    rows = np.zeros(obs.shape[0], dtype=int) if rows is None else rows
+    corr = correction((phi - pol.mean) / pol.std, Z, rows, pol.hidden, pol.scale)
+    base = np.asarray(pol.base._gamma(obs), np.float64)
+    return np.clip(base * 10.0**corr, pol.gamma_min, 1.0)

@@ -4,6 +4,7 @@ trainer (``algo: residual_es``)."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,10 +12,16 @@ from flexbase.configs import CONFIG_DIR
 from flexbase.evaluate.supervisor_spec import resolve_supervisor
 from flexbase.supervisors import FuzzySupervisor
 from flexbase.supervisors.registry import make_supervisor
-from flexbase.supervisors.residual import N_FEATURES, ResidualFuzzy
+from flexbase.supervisors.residual import (
+    FEATURE_SETS,
+    FORMAT_V1,
+    N_FEATURES,
+    ResidualFuzzy,
+    n_params,
+)
 from flexbase.train.cli import main as train_main
 from flexbase.train.config import load_config, validate_config
-from flexbase.train.residual_es import score
+from flexbase.train.residual_es import _Problem, score
 
 from flexbase_env import observation as O
 from flexbase_env.config import ConfigError, write_yaml
@@ -33,7 +40,11 @@ def _policy(w=None, c=0.0, case="case1", scale=1.0):
     rng = np.random.default_rng(1)
     w = np.zeros(N_FEATURES) if w is None else w
     return ResidualFuzzy(
-        case, w, c, rng.normal(0, 1, N_FEATURES), rng.uniform(0.5, 2, N_FEATURES), scale=scale
+        case,
+        np.append(w, c),
+        rng.normal(0, 1, N_FEATURES),
+        rng.uniform(0.5, 2, N_FEATURES),
+        scale=scale,
     )
 
 
@@ -71,16 +82,16 @@ def test_policy_file_roundtrip_and_errors(tmp_path):
     obs = _obs()
     np.testing.assert_array_equal(back.predict(obs)[0], pol.predict(obs)[0])
     data = json.loads(path.read_text())
-    data["weights"] = data["weights"][:-1]
+    data["params"] = data["params"][:-1]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
-    with pytest.raises(ValueError, match=r"bad\.json: weights: expected 21"):
+    with pytest.raises(ValueError, match=r"bad\.json: params: expected 22"):
         ResidualFuzzy.from_file(bad)
     (tmp_path / "junk.json").write_text("{")
     with pytest.raises(ValueError, match="junk.json"):
         ResidualFuzzy.from_file(tmp_path / "junk.json")
     with pytest.raises(ValueError, match="base_case"):
-        ResidualFuzzy("case9", np.zeros(N_FEATURES), 0.0, np.zeros(N_FEATURES), np.ones(21))
+        ResidualFuzzy("case9", np.zeros(N_FEATURES + 1), np.zeros(N_FEATURES), np.ones(21))
 
 
 def test_registry_and_harness_spec(tmp_path):
@@ -115,7 +126,14 @@ def test_score_ranks_wins_losses_and_violations():
 
 TINY = {
     "algo": "residual_es",
-    "residual_es": {"n_random": 2, "popsize": 4, "generations": 3, "eval_every": 2},
+    "residual_es": {
+        "n_random": 2,
+        "popsize": 4,
+        "generations": 3,
+        "eval_every": 2,
+        "feature_set": "stateful",
+        "hidden": 2,
+    },
     "eval": {"n_random": 1, "seed": 1000},
     "seed": 5,
 }
@@ -143,8 +161,8 @@ def test_training_writes_the_run_and_resume_continues_exactly(tmp_path):
         _train(tmp_path, tmp_path / "part", "--resume", str(tmp_path / "part/checkpoint.pkl")) == 0
     )
     resumed = ResidualFuzzy.from_file(tmp_path / "part")
-    np.testing.assert_array_equal(resumed.w, final.w)
-    assert resumed.c == final.c
+    assert (final.feature_set, final.hidden) == ("stateful", 2)
+    np.testing.assert_array_equal(resumed.params, final.params)
     assert len((tmp_path / "part" / "progress.csv").read_text().splitlines()) == 4
     assert _train(tmp_path, full) == 2  # a finished run is not overwritten silently
 
@@ -154,6 +172,10 @@ def test_config_checks():
     assert cfg["residual_es"]["base_case"] == "auto"
     with pytest.raises(ConfigError, match="residual_es.popsize"):
         validate_config({**TINY, "residual_es": {"popsize": 1}})
+    with pytest.raises(ConfigError, match=r"residual_es.hidden.*\[0, 64\]"):
+        validate_config({**TINY, "residual_es": {"hidden": 65}})
+    with pytest.raises(ConfigError, match="residual_es.feature_set.*stateful"):
+        validate_config({**TINY, "residual_es": {"feature_set": "future"}})
     assert load_config(CONFIG_DIR / "train" / "residual_es.yaml")["algo"] == "residual_es"
 
 
@@ -177,3 +199,162 @@ def test_shipped_residual_policy_runs_stable_under_the_limit_and_beats_its_base_
     )
     assert not rec_sup.unstable and rec_sup.peak_speed < 135.0
     assert rec_sup.Ef_integral < rec_base.Ef_integral
+
+
+# --- format /2: the stateful features and the hidden layer ------------------------------------
+
+
+def _stateful_policy(hidden=3, seed=4, scale=1.0):
+    rng = np.random.default_rng(seed)
+    nf = FEATURE_SETS["stateful"]
+    return ResidualFuzzy(
+        "case1",
+        rng.normal(0, 0.5, n_params(nf, hidden)),
+        rng.normal(0, 1, nf),
+        rng.uniform(0.5, 2, nf),
+        feature_set="stateful",
+        hidden=hidden,
+        scale=scale,
+    )
+
+
+def _episode(pol, obs_seq, starts=None):
+    """γ of ``pol`` along a sequence of observation batches (one predict per step)."""
+    out = []
+    for k, o in enumerate(obs_seq):
+        start = (k == 0) if starts is None else starts[k]
+        out.append(pol.predict(o, episode_start=np.full(o.shape[0], start))[0].reshape(-1))
+    return np.array(out)
+
+
+def test_stateful_features_are_causal_and_reset_by_episode_start():
+    pol = _stateful_policy()
+    seq = [_obs(n=4, seed=s) for s in range(30)]
+    ref = _episode(pol, seq)
+    later = [o.copy() for o in seq]
+    for o in later[12:]:  # change only the future of step 11
+        o[:, O.BASE_ENERGY] *= 50.0
+        o[:, O.XDD_CMD] *= 20.0
+        o[:, O.SPEED_RATIO] *= 3.0
+    got = _episode(pol, later)
+    np.testing.assert_array_equal(got[:12], ref[:12])  # the past does not see the future
+    assert np.abs(got[12:] - ref[12:]).max() > 1e-3  # ... and the features do matter
+    # the running state matters: the same observation gives another γ later in the episode
+    same = [seq[0]] * 8
+    g = _episode(pol, same)
+    assert np.abs(g[-1] - g[0]).max() > 1e-4
+    # episode_start resets the state of the flagged envs only
+    starts = [True] + [False] * 29
+    pol2 = _stateful_policy()
+    _episode(pol2, seq, starts)
+    again = pol2.predict(seq[0], episode_start=np.array([True, False, True, False]))[0].reshape(-1)
+    assert again[0] == ref[0, 0] and again[2] == ref[0, 2]
+    assert again[1] != ref[0, 1]  # env 1 kept its episode's state
+    np.testing.assert_array_equal(pol2._state.step, [1, 31, 1, 31])
+    pol2.reset()
+    np.testing.assert_array_equal(_episode(pol2, seq), ref)  # reset(): a fresh episode
+
+
+def test_hidden_layer_is_the_documented_formula():
+    """γ = clip(γ_fuzzy · 10^(s tanh(wᵀφ + c + vᵀ tanh(Aφ + b)))), written out per env."""
+    pol = _stateful_policy(hidden=3, scale=0.7)
+    seq = [_obs(n=5, seed=s) for s in range(3)]
+    g = _episode(pol, seq)
+    nf, h = FEATURE_SETS["stateful"], 3
+    z = pol.params
+    w, c = z[:nf], z[nf]
+    A = z[nf + 1 : nf + 1 + h * nf].reshape(h, nf)
+    b, v = z[nf + 1 + h * nf : nf + 1 + h * nf + h], z[nf + 1 + h * nf + h :]
+    base = FuzzySupervisor.from_case("case1")
+    mx = np.full((5, 3), -np.inf)
+    for k, o in enumerate(seq):
+        ef = np.log10(np.maximum(np.abs(o[:, O.BASE_ENERGY]), 1e-6))
+        xdd = np.log10(np.maximum(np.abs(o[:, O.XDD_CMD]), 1e-6))
+        now = np.stack([ef, xdd.max(axis=1), np.abs(o[:, O.SPEED_RATIO]).max(axis=1)], axis=1)
+        mx = np.maximum(mx, now)
+        for i in range(5):
+            raw = np.concatenate([o[i, : O.GAMMA_PREV], [ef[i]], xdd[i], mx[i], [k]])
+            phi = (raw - pol.mean) / pol.std
+            f = w @ phi + c + v @ np.tanh(A @ phi + b)
+            gb = float(base._gamma(o[i : i + 1])[0])
+            want = np.clip(gb * 10 ** (0.7 * np.tanh(f)), 1e-5, 1.0)
+            assert g[k, i] == pytest.approx(want, rel=1e-6)
+
+
+def test_format_v1_policy_loads_and_behaves_as_before(tmp_path):
+    """The shipped format /1 file (linear, current features) against its formula written out
+    from the JSON: γ = clip(γ_case · 10^(s tanh(((φ − mean)/std)·w + c)), γ_min, 1)."""
+    sup = make_supervisor("residual_v1")
+    (path,) = resolve_supervisor("residual_v1").files
+    data = json.loads(Path(path).read_text())
+    assert data["format"] == FORMAT_V1 and (sup.feature_set, sup.hidden) == ("current", 0)
+    obs = _obs()
+    o = obs.astype(np.float64)
+    phi = np.concatenate(
+        [
+            o[:, : O.GAMMA_PREV],
+            np.log10(np.maximum(np.abs(o[:, [O.BASE_ENERGY]]), 1e-6)),
+            np.log10(np.maximum(np.abs(o[:, O.XDD_CMD]), 1e-6)),
+        ],
+        axis=1,
+    )
+    z = ((phi - data["mean"]) / np.asarray(data["std"])) @ np.asarray(data["weights"])
+    base = FuzzySupervisor.from_case(data["base_case"])._gamma(obs)
+    want = np.clip(base * 10 ** (data["scale"] * np.tanh(z + data["bias"])), data["gamma_min"], 1)
+    got = sup.predict(obs)[0].reshape(-1)
+    np.testing.assert_allclose(got, want.astype(np.float32), rtol=1e-6)
+    # stateless: the same observation gives the same γ at any step
+    np.testing.assert_array_equal(sup.predict(obs)[0].reshape(-1), got)
+    # saved again it is a format /2 file with the same behaviour
+    back = ResidualFuzzy.from_file(sup.save(tmp_path / "v2.json"))
+    np.testing.assert_array_equal(back.predict(obs)[0].reshape(-1), got)
+
+
+def test_format_v2_roundtrip_and_errors(tmp_path):
+    pol = _stateful_policy(hidden=2)
+    path = pol.save(tmp_path / "p" / "policy.json")
+    back = ResidualFuzzy.from_file(tmp_path / "p")
+    assert (back.feature_set, back.hidden) == ("stateful", 2)
+    seq = [_obs(n=3, seed=s) for s in range(5)]
+    np.testing.assert_array_equal(_episode(back, seq), _episode(pol, seq))
+    data = json.loads(path.read_text())
+    nf = FEATURE_SETS["stateful"]
+    for key, value, msg in (
+        ("hidden", 3, f"params: expected {n_params(nf, 3)}"),
+        ("hidden", -1, r"hidden: must be an integer in \[0, 64\]"),
+        ("hidden", 1.5, "hidden: must be an integer"),
+        ("feature_set", "future", "feature_set must be one of"),
+        ("format", "flexbase-residual-fuzzy/9", "format must be"),
+        ("params", [0.0] * (n_params(nf, 2) - 1) + [float("nan")], "params: expected"),
+    ):
+        bad = tmp_path / f"bad_{key}.json"
+        bad.write_text(json.dumps({**data, key: value}))
+        with pytest.raises(ValueError, match=rf"bad_{key}\.json: {msg}"):
+            ResidualFuzzy.from_file(bad)
+    del data["feature_set"]
+    (tmp_path / "missing.json").write_text(json.dumps(data))
+    with pytest.raises(ValueError, match=r"missing keys \['feature_set'\]"):
+        ResidualFuzzy.from_file(tmp_path / "missing.json")
+
+
+def test_training_batch_equals_the_supervisor_on_the_env():
+    """The trainer's candidate batch (one env per candidate × maneuver, one FeatureState) gives
+    the same episodes as each candidate run alone as a supervisor by the harness' rollout."""
+    from flexbase_env.maneuver import resolve_maneuvers
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout_batch
+
+    mans = resolve_maneuvers(["random:2"], 77)
+    a = _stateful_policy(hidden=2, seed=5, scale=0.5)
+    z = np.random.default_rng(6).normal(0, 0.5, a.params.size)
+    b = ResidualFuzzy("case1", z, a.mean, a.std, feature_set="stateful", hidden=2, scale=0.5)
+    pols = [a, b]  # one architecture and standardisation, two parameter rows
+    pb = _Problem(mans, {"law": "rw_de", "weighting": "W1"}, 2, a)
+    ef, peak, _bad = pb.run(np.stack([p.params for p in pols]))
+    pb.envs.close()
+    for j, pol in enumerate(pols):
+        recs = rollout_batch(pol, 2, maneuver=mans, law="rw_de", weighting="W1")
+        for i, r in enumerate(recs):
+            m = episode_metrics(r)
+            assert ef[j, i] == pytest.approx(m.Ef_integral, rel=1e-9)
+            assert peak[j, i] == pytest.approx(m.peak_speed, rel=1e-9)

@@ -12,8 +12,10 @@ stable and under the 135 °/s limit), as
 
 and the fitness is the mean score: every maneuver weighs the same whatever its energy (a
 ratio), losses weigh more than wins (the hinge), and the speed limit is a constraint with a
-margin. CMA-ES (``cma``, the package's optimiser since the oracle) searches the linear layer
-(w, c) of the supervisor, starting at 0, i.e. at the fuzzy base case. Each generation runs all
+margin. CMA-ES (``cma``, the package's optimiser since the oracle) searches the parameter
+vector of the supervisor (the linear layer (w, c), plus the hidden layer when
+``residual_es.hidden`` > 0, on the features ``residual_es.feature_set``), starting at 0, i.e.
+at the fuzzy base case. Each generation runs all
 ``popsize`` candidates × training maneuvers as one batched vector env (one compiled kernel call
 per step, blocks of envs over numba's threads).
 
@@ -44,7 +46,14 @@ from typing import Any
 import numpy as np
 from flexbase.evaluate.study import THESIS_GAMMAS
 from flexbase.supervisors.fuzzy import CASES, FuzzySupervisor
-from flexbase.supervisors.residual import N_FEATURES, ResidualFuzzy, features
+from flexbase.supervisors.residual import (
+    FEATURE_SETS,
+    FeatureState,
+    ResidualFuzzy,
+    features,
+    gamma_batch,
+    n_params,
+)
 
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
@@ -119,9 +128,10 @@ def score(ef, peak, bad, best, es: dict, limit: float) -> np.ndarray:
 
 
 class _Problem:
-    """The candidates' batch on one maneuver set: policies in, per-maneuver figures out."""
+    """The candidates' batch on one maneuver set: parameter rows in, per-maneuver figures out.
+    ``pol`` fixes the architecture (base case, features, standardisation, hidden, scale)."""
 
-    def __init__(self, maneuvers, kw, n_cand, base_case, mean, std, es):
+    def __init__(self, maneuvers, kw, n_cand, pol: ResidualFuzzy):
         self.m = len(maneuvers)
         self.n_cand = n_cand
         self.envs = FlexBaseVectorEnv(
@@ -131,36 +141,32 @@ class _Problem:
             parallel=True,
             **kw,
         )
-        self.base = FuzzySupervisor.from_case(base_case)
-        self.mean, self.std, self.es = mean, std, es
+        self.pol = pol
 
     def run(self, Z: np.ndarray):
-        """Z (n_cand, N_FEATURES + 1): rows (w, c) → (E_f integral, peak °/s, unstable) with
+        """Z (n_cand, n_params): parameter rows → (E_f integral, peak °/s, unstable) with
         shape (n_cand, m)."""
-        W = Z[:, :N_FEATURES]
-        c = Z[:, N_FEATURES]
         rows = np.repeat(np.arange(self.n_cand), self.m)
+        state = FeatureState(self.envs.num_envs)  # every episode starts with the batch
 
         def gammas(obs):
-            phi = (features(obs) - self.mean) / self.std
-            phi = np.where(np.isfinite(phi), phi, 0.0)
-            corr = self.es["scale"] * np.tanh(np.einsum("ij,ij->i", phi, W[rows]) + c[rows])
-            base = self.base.predict(obs)[0].reshape(-1).astype(np.float64)
-            return np.clip(base * 10.0**corr, self.es["gamma_min"], 1.0)
+            phi = features(obs, state, self.pol.feature_set)
+            return gamma_batch(self.pol, obs, phi, Z, rows)
 
         ef, peak, bad = run_batch(self.envs, gammas)
         shape = (self.n_cand, self.m)
         return ef.reshape(shape), peak.reshape(shape), bad.reshape(shape)
 
 
-def _feature_stats(maneuvers, kw, base_case) -> tuple[np.ndarray, np.ndarray]:
+def _feature_stats(maneuvers, kw, base_case, feature_set) -> tuple[np.ndarray, np.ndarray]:
     """Mean and std of φ along the base fuzzy case's episodes on the training maneuvers."""
     envs = FlexBaseVectorEnv(len(maneuvers), autoreset_mode="Disabled", maneuver=maneuvers, **kw)
     base = FuzzySupervisor.from_case(base_case)
+    state = FeatureState(len(maneuvers))
     rows = []
 
     def gammas(obs):
-        rows.append(features(obs))
+        rows.append(features(obs, state, feature_set))
         return base.predict(obs)[0].reshape(-1)
 
     try:
@@ -172,13 +178,14 @@ def _feature_stats(maneuvers, kw, base_case) -> tuple[np.ndarray, np.ndarray]:
     return phi.mean(axis=0), phi.std(axis=0) + 1e-8
 
 
-def _policy(z, base_case, mean, std, es, info) -> ResidualFuzzy:
+def _policy(z, state, es, info) -> ResidualFuzzy:
     return ResidualFuzzy(
-        base_case,
-        z[:N_FEATURES],
-        float(z[N_FEATURES]),
-        mean,
-        std,
+        state["base_case"],
+        z,
+        state["mean"],
+        state["std"],
+        feature_set=state["feature_set"],
+        hidden=state["hidden"],
         scale=es["scale"],
         gamma_min=es["gamma_min"],
         info=info,
@@ -238,9 +245,10 @@ def train(
             base_case = es["base_case"]
         ef_v, ok_v = competitor_table(val_set, kw, limit)
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
-        mean, std = _feature_stats(train_set, kw, base_case)
+        fs, hidden = es["feature_set"], es["hidden"]
+        mean, std = _feature_stats(train_set, kw, base_case, fs)
         opt = cma.CMAEvolutionStrategy(
-            np.zeros(N_FEATURES + 1),
+            np.zeros(n_params(FEATURE_SETS[fs], hidden)),
             es["sigma0"],
             {"popsize": es["popsize"], "seed": cfg["seed"] + 1, "verbose": -9},
         )
@@ -248,6 +256,8 @@ def train(
             opt=opt,
             generation=0,
             base_case=base_case,
+            feature_set=fs,
+            hidden=hidden,
             mean=mean,
             std=std,
             best=best,
@@ -255,12 +265,22 @@ def train(
             best_val_fitness=np.inf,
             history=[],
         )
-    opt, base_case, mean, std = state["opt"], state["base_case"], state["mean"], state["std"]
+    opt, base_case = state["opt"], state["base_case"]
+    state.setdefault("feature_set", "current")  # a checkpoint of the linear current recipe
+    state.setdefault("hidden", 0)
+    for key in ("feature_set", "hidden"):
+        if state[key] != es[key]:
+            raise SetupError(
+                f"--resume: the checkpoint has residual_es.{key} = {state[key]!r}, the config "
+                f"{es[key]!r}"
+            )
     if not np.isfinite(state["best"]).all() or not np.isfinite(state["best_val"]).all():
         raise SetupError("a training or validation maneuver has no qualified competitor")
-    train_pb = _Problem(train_set, kw, es["popsize"], base_case, mean, std, es)
-    val_pb = _Problem(val_set, kw, 1, base_case, mean, std, es)
+    arch = _policy(np.zeros(opt.N), state, es, None)
+    train_pb = _Problem(train_set, kw, es["popsize"], arch)
+    val_pb = _Problem(val_set, kw, 1, arch)
     meta = {"command": command, "algo": "residual_es", "base_case": base_case}
+    meta.update(feature_set=state["feature_set"], hidden=state["hidden"], n_params=opt.N)
     write_config(out / "config.yaml", cfg, meta)
     fields = ["generation", "best_fitness", "mean_fitness", "best_wins", "val_fitness", "val_wins"]
     csv_path = out / "progress.csv"
@@ -286,7 +306,7 @@ def train(
             row[4:] = [float(sv.mean()), float((sv < 0).mean())]
             if sv.mean() < state["best_val_fitness"]:
                 state["best_val_fitness"] = float(sv.mean())
-                pol = _policy(z, base_case, mean, std, es, {**info, "generation": gen + 1})
+                pol = _policy(z, state, es, {**info, "generation": gen + 1})
                 pol.save(out / "best" / "policy.json")
         state["generation"] = gen + 1
         state["history"].append(row)
@@ -300,9 +320,7 @@ def train(
                 flush=True,
             )
     z = np.asarray(opt.result.xfavorite)
-    _policy(z, base_case, mean, std, es, {**info, "generation": state["generation"]}).save(
-        out / "policy.json"
-    )
+    _policy(z, state, es, {**info, "generation": state["generation"]}).save(out / "policy.json")
     wall = time.perf_counter() - t0
     meta.update(wall_time_s=round(wall, 1), generations=state["generation"])
     write_config(out / "config.yaml", cfg, meta)
