@@ -25,6 +25,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from flexbase_env import LAWS, WEIGHTINGS, ConfigError
+from flexbase_env.batch_task import INFO_KEYS
 from flexbase_env.config import PAYLOAD_MAX, T_M_MIN, V0_ENV_SETTINGS
 from flexbase_env.env import MIN_MANEUVER_STEPS, FlexBaseEnv
 from flexbase_env.maneuver import path_reachable, robot_reach
@@ -35,22 +36,7 @@ X0_REL = FlexBaseModel().ee_position_relative(FlexBaseModel().theta_initial)
 R_OUT = robot_reach(FlexBaseModel().lengths[2:])[1]
 DT_RANGE = (1e-4, 0.05)  # EnvConfig.dt
 REASONS = {"", "joint_speed_limit", "singular_jacobian", "non_finite"}
-NUMERIC_INFO = (
-    "t",
-    "gamma",
-    "u",
-    "theta_dd_cmd",
-    "q",
-    "qd",
-    "tau",
-    "base_energy",
-    "tracking_error",
-    "B_norm",
-    "sigma_min_J",
-    "reward_energy",
-    "reward_speed",
-    "reward_termination",
-)
+NUMERIC_INFO = tuple(k for k in INFO_KEYS if k != "termination_reason")  # every other key
 
 gamma_values = st.one_of(
     st.sampled_from([0.0, 1.0, 1e-5, 1e-12, 5e-324, 1.0 - 1e-12, -0.3, 1.7, -1e300, 1e300]),
