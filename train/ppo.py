@@ -394,48 +394,43 @@ def train(
                 gamma=cfg["gamma"],
             )
         tb = str(out / "tb") if cfg["tensorboard"] else None
+        common = dict(  # the keywords PPO and SAC share
+            policy=cfg["policy"],
+            env=venv,
+            learning_rate=_schedule(cfg["learning_rate"]),
+            batch_size=cfg["batch_size"],
+            gamma=cfg["gamma"],
+            seed=cfg["seed"],
+            device=cfg["device"],
+            tensorboard_log=tb,
+            verbose=verbose,
+        )
         if cfg["algo"] == "sac":
             sc = cfg["sac"]
             pk = policy_kwargs(cfg)
             pk.pop("ortho_init", None)  # PPO's ActorCriticPolicy only
             model = SAC(
-                cfg["policy"],
-                venv,
-                learning_rate=_schedule(cfg["learning_rate"]),
+                **common,
                 buffer_size=sc["buffer_size"],
                 learning_starts=sc["learning_starts"],
-                batch_size=cfg["batch_size"],
                 tau=sc["tau"],
-                gamma=cfg["gamma"],
                 train_freq=sc["train_freq"],
                 gradient_steps=sc["gradient_steps"],
                 ent_coef=sc["ent_coef"],
                 target_entropy=sc["target_entropy"],
                 policy_kwargs=pk,
-                seed=cfg["seed"],
-                device=cfg["device"],
-                tensorboard_log=tb,
-                verbose=verbose,
             )
         else:
             model = PPO(
-                cfg["policy"],
-                venv,
-                learning_rate=_schedule(cfg["learning_rate"]),
+                **common,
                 n_steps=cfg["n_steps"],
-                batch_size=cfg["batch_size"],
                 n_epochs=cfg["n_epochs"],
-                gamma=cfg["gamma"],
                 gae_lambda=cfg["gae_lambda"],
                 clip_range=_schedule(cfg["clip_range"]),
                 ent_coef=cfg["ent_coef"],
                 vf_coef=cfg["vf_coef"],
                 max_grad_norm=cfg["max_grad_norm"],
                 policy_kwargs=policy_kwargs(cfg),
-                seed=cfg["seed"],
-                device=cfg["device"],
-                tensorboard_log=tb,
-                verbose=verbose,
             )
         if cfg["init_action"] is not None:
             # start the policy's mean action at init_action (a = 0 is γ = sqrt(γ_min), which
