@@ -764,50 +764,41 @@ def soa_column(flat: np.ndarray, n: int, i: int) -> np.ndarray:
     return flat[start : start + rows * width : width]
 
 
+@njit(**_INL)
+def _advance_nth_block(b, P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
+    """:func:`_advance_block` for block ``b`` of the batch (envs b·BLOCK ..)."""
+    n = k.shape[0]
+    lo = b * BLOCK
+    hi = min(lo + BLOCK, n)
+    _advance_block(
+        soa_block(P, n, lo, hi),
+        soa_block(X, n, lo, hi),
+        soa_block(D, n, lo, hi),
+        k[lo:hi],
+        gamma[lo:hi],
+        hard_limit[lo:hi],
+        sigma_tol[lo:hi],
+        ef_ref[lo:hi],
+        obs[lo:hi],
+        active[lo:hi],
+        status[lo:hi],
+    )
+
+
 @njit(**_JIT)
 def advance_soa(P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
     """:func:`flexbase_env.simulator.advance_batch` (same results bit for bit) by the
     structure-of-arrays kernel, in blocks of :data:`BLOCK` envs. P, X, D: the parameters, state
     and diagnostics in the blocked layout (:func:`to_soa`); X, D, k, obs, status in place."""
-    n = k.shape[0]
-    for lo in range(0, n, BLOCK):
-        hi = min(lo + BLOCK, n)
-        _advance_block(
-            soa_block(P, n, lo, hi),
-            soa_block(X, n, lo, hi),
-            soa_block(D, n, lo, hi),
-            k[lo:hi],
-            gamma[lo:hi],
-            hard_limit[lo:hi],
-            sigma_tol[lo:hi],
-            ef_ref[lo:hi],
-            obs[lo:hi],
-            active[lo:hi],
-            status[lo:hi],
-        )
+    for b in range((k.shape[0] + BLOCK - 1) // BLOCK):
+        _advance_nth_block(b, P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status)
 
 
 @njit(cache=True, nogil=True, fastmath=False, error_model="numpy", parallel=True)
 def advance_soa_parallel(P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status):
     """:func:`advance_soa` with the blocks spread over numba's threads (``prange``)."""
-    n = k.shape[0]
-    nb = (n + BLOCK - 1) // BLOCK
-    for b in prange(nb):
-        lo = b * BLOCK
-        hi = min(lo + BLOCK, n)
-        _advance_block(
-            soa_block(P, n, lo, hi),
-            soa_block(X, n, lo, hi),
-            soa_block(D, n, lo, hi),
-            k[lo:hi],
-            gamma[lo:hi],
-            hard_limit[lo:hi],
-            sigma_tol[lo:hi],
-            ef_ref[lo:hi],
-            obs[lo:hi],
-            active[lo:hi],
-            status[lo:hi],
-        )
+    for b in prange((k.shape[0] + BLOCK - 1) // BLOCK):
+        _advance_nth_block(b, P, X, D, k, gamma, hard_limit, sigma_tol, ef_ref, obs, active, status)
 
 
 @njit(**_JIT)
