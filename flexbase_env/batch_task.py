@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .batch_kernel import BLOCK, soa_block
+from .batch_kernel import BLOCK, N_X
 from .params import (
     D_BNORM,
     D_EF,
@@ -23,6 +23,7 @@ from .params import (
     D_THD_PEAK,
     D_THDD,
     D_U,
+    N_DIAG,
     N,
 )
 from .task import SPEED_EXCESS_NONFINITE
@@ -99,60 +100,12 @@ def step_outputs(
     ``status`` the kernel's code, ``ef_base`` the baseline E_f(t) rows used where ``subtract``."""
     n = k.shape[0]
     last = ef_base.shape[1] - 1
-    for lo in range(0, n, BLOCK):
-        hi = min(lo + BLOCK, n)
-        _block_outputs(
-            soa_block(X, n, lo, hi),
-            soa_block(D, n, lo, hi),
-            lo,
-            k,
-            n_steps,
-            status,
-            active,
-            gamma,
-            dt,
-            thd_limit,
-            weights,
-            ef_ref,
-            subtract,
-            ef_base,
-            last,
-            rewards,
-            terminated,
-            truncated,
-            scalars,
-            vec3,
-            vec5,
-        )
-
-
-@njit(**_JIT)
-def _block_outputs(
-    X,
-    D,
-    lo,
-    k,
-    n_steps,
-    status,
-    active,
-    gamma,
-    dt,
-    thd_limit,
-    weights,
-    ef_ref,
-    subtract,
-    ef_base,
-    last,
-    rewards,
-    terminated,
-    truncated,
-    scalars,
-    vec3,
-    vec5,
-):
-    """:func:`step_outputs` for the envs lo .. lo + X.shape[1] − 1 (X, D: their block)."""
-    for c in range(X.shape[1]):
-        i = lo + c
+    for i in range(n):
+        lo = (i // BLOCK) * BLOCK  # env i is column c of the block's (rows, w) matrices
+        w = min(lo + BLOCK, n) - lo
+        c = i - lo
+        x0 = N_X * lo + c  # X[r] of env i is X[x0 + r·w], D[r] is D[d0 + r·w]
+        d0 = N_DIAG * lo + c
         if not active[i]:
             rewards[i] = 0.0
             terminated[i] = False
@@ -169,13 +122,13 @@ def _block_outputs(
         term = status[i] != 0
         terminated[i] = term
         truncated[i] = (not term) and k[i] >= n_steps[i]
-        ef = D[D_EF, c]
+        ef = D[d0 + D_EF * w]
         if subtract[i]:
             ef = ef - ef_base[i, min(max(k[i] - 1, 0), last)]
         ef_norm = ef / ef_ref[i]
         excess = 0.0  # Σ max(0, |θ̇_i|/θ̇_max − 1)², as task.Reward
         for j in range(3):
-            r = abs(X[N + 2 + j, c]) / thd_limit[i] - 1.0
+            r = abs(X[x0 + (N + 2 + j) * w]) / thd_limit[i] - 1.0
             if r > 0.0:
                 excess += r * r
         r_e = -weights[0, i] * ef_norm if np.isfinite(ef_norm) else 0.0
@@ -185,19 +138,19 @@ def _block_outputs(
         rewards[i] = r_e + r_s + r_t
         scalars[_T, i] = k[i] * dt[i]
         scalars[_GAMMA, i] = gamma[i]
-        scalars[_U, i] = D[D_U, c]
-        scalars[_TAUSQ, i] = D[D_TAUSQ, c]
-        scalars[_PEAK, i] = D[D_THD_PEAK, c]
-        scalars[_EF, i] = D[D_EF, c]
-        scalars[_ERR, i] = D[D_ERR, c]
-        scalars[_BNORM, i] = D[D_BNORM, c]
-        scalars[_SIGMA, i] = D[D_SIGMA, c]
+        scalars[_U, i] = D[d0 + D_U * w]
+        scalars[_TAUSQ, i] = D[d0 + D_TAUSQ * w]
+        scalars[_PEAK, i] = D[d0 + D_THD_PEAK * w]
+        scalars[_EF, i] = D[d0 + D_EF * w]
+        scalars[_ERR, i] = D[d0 + D_ERR * w]
+        scalars[_BNORM, i] = D[d0 + D_BNORM * w]
+        scalars[_SIGMA, i] = D[d0 + D_SIGMA * w]
         scalars[_RE, i] = r_e
         scalars[_RS, i] = r_s
         scalars[_RT, i] = r_t
         for j in range(3):
-            vec3[0, i, j] = D[D_THDD + j, c]
-            vec3[1, i, j] = D[D_TAU + j, c]
+            vec3[0, i, j] = D[d0 + (D_THDD + j) * w]
+            vec3[1, i, j] = D[d0 + (D_TAU + j) * w]
         for j in range(N):
-            vec5[0, i, j] = X[j, c]
-            vec5[1, i, j] = X[N + j, c]
+            vec5[0, i, j] = X[x0 + j * w]
+            vec5[1, i, j] = X[x0 + (N + j) * w]
