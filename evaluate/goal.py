@@ -12,6 +12,10 @@ The oracle (supervisor type ``oracle``, not causal: it knows the maneuver) is ne
 competitor; when it is in the grid each row gets its ``Ef_integral`` and the candidate's
 *oracle share* (best competitor − candidate) / (best competitor − oracle): the fraction of the
 reduction the oracle finds over the best qualified competitor that the candidate reaches.
+"On average" is read two ways, both reported: the mean of the per-maneuver shares (every
+maneuver weighs the same; a maneuver where the oracle gains little can dominate it) and the
+aggregate share Σ(best − candidate) / Σ(best − oracle) over the same maneuvers (the reductions
+in J·s summed, so high-energy maneuvers weigh more); the median beside them.
 
     flexbase evaluate --supervisors ppo fixed_1e-5 ... fuzzy_case4 --maneuvers T Y random:20 --goal ppo
 """
@@ -19,6 +23,7 @@ reduction the oracle finds over the best qualified competitor that the candidate
 from __future__ import annotations
 
 import math
+import statistics
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -134,7 +139,10 @@ def goal_check(
                     sums[candidate] / best_sum[1] if candidate in sums and best_sum[0] else math.nan
                 ),
             }
-        shares = [o["oracle_share"] for o in out_rows if math.isfinite(o["oracle_share"])]
+        with_share = [o for o in out_rows if math.isfinite(o["oracle_share"])]
+        shares = [o["oracle_share"] for o in with_share]
+        gained = sum(o["best_other"] - o["candidate"]["Ef_integral"] for o in with_share)
+        possible = sum(o["best_other"] - o["oracle"] for o in with_share)
         ratios = [o["ratio"] for o in out_rows if math.isfinite(o["ratio"])]
         overall = {
             "n": len(out_rows),
@@ -142,6 +150,8 @@ def goal_check(
             "qualified": sum(o["qualified"] for o in out_rows),
             "mean_ratio": sum(ratios) / len(ratios) if ratios else math.nan,
             "mean_oracle_share": sum(shares) / len(shares) if shares else math.nan,
+            "median_oracle_share": statistics.median(shares) if shares else math.nan,
+            "aggregate_oracle_share": gained / possible if shares else math.nan,
             "oracle": oracles[0] if oracles else None,
         }
         groups.append(
@@ -197,7 +207,13 @@ def _markdown(
         f"All {overall['n']} maneuvers: {candidate} wins on {overall['wins']} "
         f"({100 * overall['wins'] / max(overall['n'], 1):.0f} %), qualified on "
         f"{overall['qualified']}; mean {candidate} / best {fmt(overall['mean_ratio'], 3)}"
-        + (f"; mean oracle share {fmt(overall['mean_oracle_share'], 3)}" if orc else ""),
+        + (
+            f"; mean oracle share {fmt(overall['mean_oracle_share'], 3)} (median "
+            f"{fmt(overall['median_oracle_share'], 3)}; aggregate Σ(best − {candidate}) / "
+            f"Σ(best − oracle) {fmt(overall['aggregate_oracle_share'], 3)})"
+            if orc
+            else ""
+        ),
     ]
     if summary:
         sums = ", ".join(f"{s} {fmt(v)}" for s, v in summary["sums"].items())

@@ -8,6 +8,7 @@ import csv
 import dataclasses
 import json
 
+import numpy as np
 import pytest
 import yaml
 from flexbase.evaluate import grid as G
@@ -386,3 +387,9 @@ def test_goal_check_oracle_is_a_reference_not_a_competitor(tmp_path):
     assert o["oracle_share"] == pytest.approx(want)
     shares = [r["oracle_share"] for r in grp["rows"] if r["oracle_share"] == r["oracle_share"]]
     assert grp["all"]["mean_oracle_share"] == pytest.approx(sum(shares) / len(shares))
+    # the aggregate reading: the summed reductions in J·s
+    shared = [r for r in grp["rows"] if r["oracle_share"] == r["oracle_share"]]
+    gained = sum(r["best_other"] - r["candidate"]["Ef_integral"] for r in shared)
+    possible = sum(r["best_other"] - r["oracle"] for r in shared)
+    assert grp["all"]["aggregate_oracle_share"] == pytest.approx(gained / possible)
+    assert grp["all"]["median_oracle_share"] == pytest.approx(float(np.median(shares)))
