@@ -1,8 +1,11 @@
 """A learned correction on a thesis fuzzy supervisor (causal; trained by CMA-ES).
 
-    γ = clip(γ_fuzzy(o) · 10^(s · tanh(f(φ))), γ_min, 1),   f(φ) = wᵀφ + c [+ vᵀ tanh(Aφ + b)]
+    γ = clip(γ_base(o) · 10^(s · tanh(f(φ))), γ_min, 1),   f(φ) = wᵀφ + c [+ vᵀ tanh(Aφ + b)]
 
-γ_fuzzy is one of the thesis' fuzzy cases (§7.3, Table V) evaluated on the same observation o,
+γ_base is one of the thesis' fuzzy cases (§7.3, Table V) evaluated on the same observation o
+(``base: case``), or (``base: mixture``) a soft choice among the four cases and the fixed γ of
+:data:`MIXTURE_FIXED`, log10 γ_base = Σ_k softmax(Bφ + β)_k log10 max(γ_k, γ_min) (at B = β =
+0 the geometric mean of the six),
 φ the standardised features of :func:`features` and f a linear layer (w, c), optionally plus a
 hidden layer of ``hidden`` tanh units (A, b, v), learned by :mod:`flexbase.train.residual_es`:
 CMA-ES on the per-maneuver energy ratio to the best qualified thesis competitor. With all
@@ -51,9 +54,17 @@ _LOG_FLOOR = 1e-6
 _EF, _XDD = O.GAMMA_PREV, slice(O.GAMMA_PREV + 1, O.GAMMA_PREV + 3)  # columns of the logs in φ
 
 
-def n_params(n_features: int, hidden: int) -> int:
-    """Length of the parameter vector z = (w, c, A (row-major), b, v)."""
-    return n_features + 1 + hidden * (n_features + 2)
+#: the bases: one fuzzy case, or a soft choice among the four cases and two fixed γ
+BASES = ("case", "mixture")
+#: the fixed γ among the components of the ``mixture`` base (after the four fuzzy cases)
+MIXTURE_FIXED = (1e-3, 1e-2)
+N_COMPONENTS = len(CASES) + len(MIXTURE_FIXED)
+
+
+def n_params(n_features: int, hidden: int, base: str = "case") -> int:
+    """Length of the parameter vector z = (w, c, A (row-major), b, v[, B (row-major), β])."""
+    gate = N_COMPONENTS * (n_features + 1) if base == "mixture" else 0
+    return n_features + 1 + hidden * (n_features + 2) + gate
 
 
 class FeatureState:
@@ -114,7 +125,7 @@ def correction(
         lo = nf + 1
         A = Zr[:, lo : lo + hidden * nf].reshape(-1, hidden, nf)
         b = Zr[:, lo + hidden * nf : lo + hidden * (nf + 1)]
-        v = Zr[:, lo + hidden * (nf + 1) :]
+        v = Zr[:, lo + hidden * (nf + 1) : lo + hidden * (nf + 2)]
         f = f + np.einsum("ik,ik->i", np.tanh(np.einsum("ikj,ij->ik", A, phi) + b), v)
     return scale * np.tanh(f)
 
@@ -123,8 +134,10 @@ class ResidualFuzzy(Supervisor):
     """γ of the module docstring. Args: ``base_case`` (a Table V case), ``params`` (z of
     :func:`n_params`), ``mean``/``std`` (the standardisation of φ), ``feature_set`` (a key of
     :data:`FEATURE_SETS`), ``hidden`` (0 … :data:`MAX_HIDDEN` tanh units), ``scale`` (s,
-    decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``speed_limit_deg_s`` of the
-    fuzzy base (default the thesis' 135 °/s). Stateful when ``feature_set`` is ``stateful``."""
+    decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``base`` (a key of
+    :data:`BASES`; ``mixture`` ignores ``base_case`` but for the record), ``speed_limit_deg_s``
+    of the fuzzy cases (default the thesis' 135 °/s). Stateful when ``feature_set`` is
+    ``stateful``."""
 
     def __init__(
         self,
@@ -135,6 +148,7 @@ class ResidualFuzzy(Supervisor):
         *,
         feature_set: str = "current",
         hidden: int = 0,
+        base: str = "case",
         scale: float = 1.0,
         gamma_min: float = 1e-5,
         speed_limit_deg_s: float | None = None,
@@ -146,12 +160,14 @@ class ResidualFuzzy(Supervisor):
             raise ValueError(
                 f"feature_set must be one of {list(FEATURE_SETS)}; got {feature_set!r}"
             )
+        if base not in BASES:
+            raise ValueError(f"base must be one of {list(BASES)}; got {base!r}")
         if isinstance(hidden, bool) or not isinstance(hidden, int) or not 0 <= hidden <= MAX_HIDDEN:
             raise ValueError(f"hidden: must be an integer in [0, {MAX_HIDDEN}], got {hidden!r}")
         nf = FEATURE_SETS[feature_set]
         vecs = {}
         for name, v, size in (
-            ("params", params, n_params(nf, hidden)),
+            ("params", params, n_params(nf, hidden, base)),
             ("mean", mean, nf),
             ("std", std, nf),
         ):
@@ -168,6 +184,10 @@ class ResidualFuzzy(Supervisor):
         kw = {} if speed_limit_deg_s is None else {"speed_limit_deg_s": speed_limit_deg_s}
         self.base = FuzzySupervisor.from_case(base_case, **kw)
         self.base_case, self.feature_set, self.hidden = base_case, feature_set, hidden
+        self.base_kind = base
+        self.components = (
+            [FuzzySupervisor.from_case(c, **kw) for c in sorted(CASES)] if base == "mixture" else []
+        )
         self.params, self.mean, self.std = vecs["params"], vecs["mean"], vecs["std"]
         self.scale, self.gamma_min = float(scale), float(gamma_min)
         self.info = dict(info or {})
@@ -216,6 +236,7 @@ class ResidualFuzzy(Supervisor):
             "base_case": self.base_case,
             "feature_set": self.feature_set,
             "hidden": self.hidden,
+            "base": self.base_kind,
             "speed_limit_deg_s": self.base.speed_limit_deg_s,
             "params": self.params.tolist(),
             "mean": self.mean.tolist(),
@@ -252,6 +273,7 @@ class ResidualFuzzy(Supervisor):
             arch = {"params": np.append(w, float(data["bias"]))}
         else:
             arch = {k: data[k] for k in ("params", "feature_set", "hidden")}
+            arch["base"] = data.get("base", "case")
         return cls(
             data["base_case"],
             mean=data["mean"],
@@ -281,17 +303,28 @@ class ResidualFuzzy(Supervisor):
     def __repr__(self) -> str:
         return (
             f"ResidualFuzzy(base_case={self.base_case!r}, feature_set={self.feature_set!r}, "
-            f"hidden={self.hidden}, scale={self.scale})"
+            f"hidden={self.hidden}, base={self.base_kind!r}, scale={self.scale})"
         )
 
 
 def gamma_batch(
     pol: ResidualFuzzy, obs: np.ndarray, phi: np.ndarray, Z: np.ndarray, rows: np.ndarray | None
 ) -> np.ndarray:
-    """γ of ``pol``'s architecture (base case, standardisation, hidden, scale, clip) for the
-    raw features ``phi`` of ``obs`` with env i driven by parameter row Z[rows[i]] (rows None:
-    all by row 0). The one formula of the supervisor and of the trainer's candidate batches."""
+    """γ of ``pol``'s architecture (base, standardisation, hidden, scale, clip) for the raw
+    features ``phi`` of ``obs`` with env i driven by parameter row Z[rows[i]] (rows None: all
+    by row 0). The one formula of the supervisor and of the trainer's candidate batches."""
     rows = np.zeros(obs.shape[0], dtype=int) if rows is None else rows
-    corr = correction((phi - pol.mean) / pol.std, Z, rows, pol.hidden, pol.scale)
-    base = np.asarray(pol.base._gamma(obs), np.float64)
-    return np.clip(base * 10.0**corr, pol.gamma_min, 1.0)
+    phi = (phi - pol.mean) / pol.std
+    nc = n_params(phi.shape[1], pol.hidden)
+    corr = correction(phi, Z[:, :nc], rows, pol.hidden, pol.scale)
+    if pol.base_kind == "case":
+        return np.clip(np.asarray(pol.base._gamma(obs)) * 10.0**corr, pol.gamma_min, 1.0)
+    phi = np.where(np.isfinite(phi), phi, 0.0)
+    G = Z[rows, nc:].reshape(len(rows), N_COMPONENTS, phi.shape[1] + 1)
+    logits = np.einsum("ikj,ij->ik", G[:, :, :-1], phi) + G[:, :, -1]
+    wts = np.exp(logits - logits.max(axis=1, keepdims=True))
+    g = [np.asarray(c._gamma(obs), np.float64) for c in pol.components]
+    g += [np.full(obs.shape[0], v) for v in MIXTURE_FIXED]
+    log_g = np.log10(np.maximum(np.stack(g, axis=1), pol.gamma_min))
+    base = np.einsum("ik,ik->i", wts, log_g) / wts.sum(axis=1)
+    return np.clip(10.0 ** (base + corr), pol.gamma_min, 1.0)

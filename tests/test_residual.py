@@ -15,6 +15,7 @@ from flexbase.supervisors.registry import make_supervisor
 from flexbase.supervisors.residual import (
     FEATURE_SETS,
     FORMAT_V1,
+    MIXTURE_FIXED,
     N_FEATURES,
     ResidualFuzzy,
     n_params,
@@ -133,6 +134,7 @@ TINY = {
         "eval_every": 2,
         "feature_set": "stateful",
         "hidden": 2,
+        "base": "mixture",
     },
     "eval": {"n_random": 1, "seed": 1000},
     "seed": 5,
@@ -161,7 +163,7 @@ def test_training_writes_the_run_and_resume_continues_exactly(tmp_path):
         _train(tmp_path, tmp_path / "part", "--resume", str(tmp_path / "part/checkpoint.pkl")) == 0
     )
     resumed = ResidualFuzzy.from_file(tmp_path / "part")
-    assert (final.feature_set, final.hidden) == ("stateful", 2)
+    assert (final.feature_set, final.hidden, final.base_kind) == ("stateful", 2, "mixture")
     np.testing.assert_array_equal(resumed.params, final.params)
     assert len((tmp_path / "part" / "progress.csv").read_text().splitlines()) == 4
     assert _train(tmp_path, full) == 2  # a finished run is not overwritten silently
@@ -204,16 +206,17 @@ def test_shipped_residual_policy_runs_stable_under_the_limit_and_beats_its_base_
 # --- format /2: the stateful features and the hidden layer ------------------------------------
 
 
-def _stateful_policy(hidden=3, seed=4, scale=1.0):
+def _stateful_policy(hidden=3, seed=4, scale=1.0, base="case"):
     rng = np.random.default_rng(seed)
     nf = FEATURE_SETS["stateful"]
     return ResidualFuzzy(
         "case1",
-        rng.normal(0, 0.5, n_params(nf, hidden)),
+        rng.normal(0, 0.5, n_params(nf, hidden, base)),
         rng.normal(0, 1, nf),
         rng.uniform(0.5, 2, nf),
         feature_set="stateful",
         hidden=hidden,
+        base=base,
         scale=scale,
     )
 
@@ -255,17 +258,22 @@ def test_stateful_features_are_causal_and_reset_by_episode_start():
     np.testing.assert_array_equal(_episode(pol2, seq), ref)  # reset(): a fresh episode
 
 
-def test_hidden_layer_is_the_documented_formula():
-    """γ = clip(γ_fuzzy · 10^(s tanh(wᵀφ + c + vᵀ tanh(Aφ + b)))), written out per env."""
-    pol = _stateful_policy(hidden=3, scale=0.7)
+@pytest.mark.parametrize("base", ["case", "mixture"])
+def test_hidden_layer_and_base_are_the_documented_formula(base):
+    """γ = clip(γ_base · 10^(s tanh(wᵀφ + c + vᵀ tanh(Aφ + b)))), written out per env; the
+    mixture base log10 γ_base = Σ softmax(Bφ + β)_k log10 max(γ_k, γ_min)."""
+    pol = _stateful_policy(hidden=3, scale=0.7, base=base)
     seq = [_obs(n=5, seed=s) for s in range(3)]
     g = _episode(pol, seq)
     nf, h = FEATURE_SETS["stateful"], 3
     z = pol.params
     w, c = z[:nf], z[nf]
     A = z[nf + 1 : nf + 1 + h * nf].reshape(h, nf)
-    b, v = z[nf + 1 + h * nf : nf + 1 + h * nf + h], z[nf + 1 + h * nf + h :]
-    base = FuzzySupervisor.from_case("case1")
+    end = nf + 1 + h * (nf + 2)
+    b, v = z[nf + 1 + h * nf : nf + 1 + h * nf + h], z[nf + 1 + h * nf + h : end]
+    gate = z[end:].reshape(-1, nf + 1)
+    assert gate.shape == ((6, nf + 1) if base == "mixture" else (0, nf + 1))
+    cases = [FuzzySupervisor.from_case(f"case{j}") for j in (1, 2, 3, 4)]
     mx = np.full((5, 3), -np.inf)
     for k, o in enumerate(seq):
         ef = np.log10(np.maximum(np.abs(o[:, O.BASE_ENERGY]), 1e-6))
@@ -276,8 +284,13 @@ def test_hidden_layer_is_the_documented_formula():
             raw = np.concatenate([o[i, : O.GAMMA_PREV], [ef[i]], xdd[i], mx[i], [k]])
             phi = (raw - pol.mean) / pol.std
             f = w @ phi + c + v @ np.tanh(A @ phi + b)
-            gb = float(base._gamma(o[i : i + 1])[0])
-            want = np.clip(gb * 10 ** (0.7 * np.tanh(f)), 1e-5, 1.0)
+            gk = [float(c._gamma(o[i : i + 1])[0]) for c in cases] + list(MIXTURE_FIXED)
+            if base == "case":
+                lb = np.log10(gk[0])
+            else:
+                a = gate[:, :-1] @ phi + gate[:, -1]
+                lb = np.exp(a) @ np.log10(np.maximum(gk, 1e-5)) / np.exp(a).sum()
+            want = np.clip(10 ** (lb + 0.7 * np.tanh(f)), 1e-5, 1.0)
             assert g[k, i] == pytest.approx(want, rel=1e-6)
 
 
@@ -311,21 +324,23 @@ def test_format_v1_policy_loads_and_behaves_as_before(tmp_path):
 
 
 def test_format_v2_roundtrip_and_errors(tmp_path):
-    pol = _stateful_policy(hidden=2)
+    pol = _stateful_policy(hidden=2, base="mixture")
     path = pol.save(tmp_path / "p" / "policy.json")
     back = ResidualFuzzy.from_file(tmp_path / "p")
-    assert (back.feature_set, back.hidden) == ("stateful", 2)
+    assert (back.feature_set, back.hidden, back.base_kind) == ("stateful", 2, "mixture")
     seq = [_obs(n=3, seed=s) for s in range(5)]
     np.testing.assert_array_equal(_episode(back, seq), _episode(pol, seq))
     data = json.loads(path.read_text())
     nf = FEATURE_SETS["stateful"]
     for key, value, msg in (
-        ("hidden", 3, f"params: expected {n_params(nf, 3)}"),
+        ("hidden", 3, f"params: expected {n_params(nf, 3, 'mixture')}"),
+        ("base", "case", f"params: expected {n_params(nf, 2)}"),
+        ("base", "oracle", "base must be one of"),
         ("hidden", -1, r"hidden: must be an integer in \[0, 64\]"),
         ("hidden", 1.5, "hidden: must be an integer"),
         ("feature_set", "future", "feature_set must be one of"),
         ("format", "flexbase-residual-fuzzy/9", "format must be"),
-        ("params", [0.0] * (n_params(nf, 2) - 1) + [float("nan")], "params: expected"),
+        ("params", [0.0] * (n_params(nf, 2, "mixture") - 1) + [np.nan], "params: expected"),
     ):
         bad = tmp_path / f"bad_{key}.json"
         bad.write_text(json.dumps({**data, key: value}))
@@ -337,7 +352,8 @@ def test_format_v2_roundtrip_and_errors(tmp_path):
         ResidualFuzzy.from_file(tmp_path / "missing.json")
 
 
-def test_training_batch_equals_the_supervisor_on_the_env():
+@pytest.mark.parametrize("base", ["case", "mixture"])
+def test_training_batch_equals_the_supervisor_on_the_env(base):
     """The trainer's candidate batch (one env per candidate × maneuver, one FeatureState) gives
     the same episodes as each candidate run alone as a supervisor by the harness' rollout."""
     from flexbase_env.maneuver import resolve_maneuvers
@@ -345,9 +361,11 @@ def test_training_batch_equals_the_supervisor_on_the_env():
     from flexbase_env.rollout import rollout_batch
 
     mans = resolve_maneuvers(["random:2"], 77)
-    a = _stateful_policy(hidden=2, seed=5, scale=0.5)
+    a = _stateful_policy(hidden=2, seed=5, scale=0.5, base=base)
     z = np.random.default_rng(6).normal(0, 0.5, a.params.size)
-    b = ResidualFuzzy("case1", z, a.mean, a.std, feature_set="stateful", hidden=2, scale=0.5)
+    b = ResidualFuzzy(
+        "case1", z, a.mean, a.std, feature_set="stateful", hidden=2, base=base, scale=0.5
+    )
     pols = [a, b]  # one architecture and standardisation, two parameter rows
     pb = _Problem(mans, {"law": "rw_de", "weighting": "W1"}, 2, a)
     ef, peak, _bad = pb.run(np.stack([p.params for p in pols]))

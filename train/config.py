@@ -44,7 +44,7 @@ from typing import Any
 from flexbase.supervisors.gamma_map import GAMMA_MIN
 from flexbase.supervisors.obs_features import check_obs_features
 from flexbase.supervisors.ppo import ALGOS
-from flexbase.supervisors.residual import FEATURE_SETS, MAX_HIDDEN
+from flexbase.supervisors.residual import BASES, FEATURE_SETS, MAX_HIDDEN
 
 from flexbase_env.config import (
     LAWS,
@@ -183,6 +183,7 @@ class ResidualESConfig:
     base_case: str = setting("auto", choices=("auto", "case1", "case2", "case3", "case4"))
     feature_set: str = setting("current", choices=tuple(FEATURE_SETS))
     hidden: int = setting(0, 0, MAX_HIDDEN)
+    base: str = setting("case", choices=BASES)
     scale: float = setting(1.0, 0.0, 10.0, lo_open=True)
     gamma_min: float = setting(1e-5, 0.0, 1.0, lo_open=True, hi_open=True)
     n_random: int = setting(96, 0, 10_000)

@@ -186,6 +186,7 @@ def _policy(z, state, es, info) -> ResidualFuzzy:
         state["std"],
         feature_set=state["feature_set"],
         hidden=state["hidden"],
+        base=state["base"],
         scale=es["scale"],
         gamma_min=es["gamma_min"],
         info=info,
@@ -245,10 +246,10 @@ def train(
             base_case = es["base_case"]
         ef_v, ok_v = competitor_table(val_set, kw, limit)
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
-        fs, hidden = es["feature_set"], es["hidden"]
+        fs, hidden, base_kind = es["feature_set"], es["hidden"], es["base"]
         mean, std = _feature_stats(train_set, kw, base_case, fs)
         opt = cma.CMAEvolutionStrategy(
-            np.zeros(n_params(FEATURE_SETS[fs], hidden)),
+            np.zeros(n_params(FEATURE_SETS[fs], hidden, base_kind)),
             es["sigma0"],
             {"popsize": es["popsize"], "seed": cfg["seed"] + 1, "verbose": -9},
         )
@@ -258,6 +259,7 @@ def train(
             base_case=base_case,
             feature_set=fs,
             hidden=hidden,
+            base=base_kind,
             mean=mean,
             std=std,
             best=best,
@@ -268,7 +270,8 @@ def train(
     opt, base_case = state["opt"], state["base_case"]
     state.setdefault("feature_set", "current")  # a checkpoint of the linear current recipe
     state.setdefault("hidden", 0)
-    for key in ("feature_set", "hidden"):
+    state.setdefault("base", "case")
+    for key in ("feature_set", "hidden", "base"):
         if state[key] != es[key]:
             raise SetupError(
                 f"--resume: the checkpoint has residual_es.{key} = {state[key]!r}, the config "
@@ -280,7 +283,7 @@ def train(
     train_pb = _Problem(train_set, kw, es["popsize"], arch)
     val_pb = _Problem(val_set, kw, 1, arch)
     meta = {"command": command, "algo": "residual_es", "base_case": base_case}
-    meta.update(feature_set=state["feature_set"], hidden=state["hidden"], n_params=opt.N)
+    meta.update({k: state[k] for k in ("feature_set", "hidden", "base")}, n_params=opt.N)
     write_config(out / "config.yaml", cfg, meta)
     fields = ["generation", "best_fitness", "mean_fitness", "best_wins", "val_fitness", "val_wins"]
     csv_path = out / "progress.csv"
