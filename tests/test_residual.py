@@ -179,6 +179,8 @@ def test_config_checks():
     with pytest.raises(ConfigError, match="residual_es.feature_set.*stateful"):
         validate_config({**TINY, "residual_es": {"feature_set": "future"}})
     assert load_config(CONFIG_DIR / "train" / "residual_es.yaml")["algo"] == "residual_es"
+    old = load_config(CONFIG_DIR / "train" / "residual_es_v1.yaml")["residual_es"]
+    assert (old["base"], old["feature_set"], old["hidden"]) == ("case", "current", 0)
 
 
 def test_the_test_seed_is_refused(tmp_path):
@@ -188,7 +190,8 @@ def test_the_test_seed_is_refused(tmp_path):
 
 def test_shipped_residual_policy_runs_stable_under_the_limit_and_beats_its_base_on_t():
     """The packaged policy (registry name ``residual``) on T: stable, under 135 °/s, and lower
-    base energy than the fuzzy case it corrects (what it was trained for)."""
+    base energy than the fuzzy case of its record (``base_case``, the automatic choice: the
+    best fuzzy case on the training set)."""
     from flexbase_env.metrics import episode_metrics
     from flexbase_env.rollout import rollout_batch
 

@@ -1,6 +1,7 @@
 # CMA-ES training of the residual-fuzzy supervisor (flexbase.train.residual_es): a linear
-# correction (21 features) on a thesis fuzzy case, fitness = mean per-maneuver score of the
-# energy ratio to the best qualified thesis competitor (fixed gammas, fuzzy cases).
+# correction (25 stateful features) on a learned softmax choice (in log gamma) among the four
+# fuzzy cases and fixed gamma 1e-3, 1e-2; fitness = mean per-maneuver score of the energy ratio
+# to the best qualified thesis competitor (fixed gammas, fuzzy cases). 182 parameters.
 algo: residual_es
 env:
   law: rw_de
@@ -9,6 +10,9 @@ env:
   random_maneuver: null
 residual_es:
   base_case: auto            # the fuzzy case with the best mean log energy ratio on the training set
+  base: mixture              # case: that fuzzy case; mixture: a softmax choice among 4 cases + 2 fixed gammas
+  feature_set: stateful      # current + running maxima of log Ef, log |xdd_cmd|, |speed_ratio|, step index
+  hidden: 0                  # tanh units beside the linear correction (8 tried: no gain)
   scale: 1.0                 # the correction spans 10^-1 .. 10^1 of the fuzzy gamma
   gamma_min: 1.0e-5
   n_random: 96               # training: T, Y + 96 random maneuvers of train_seed
