@@ -123,11 +123,12 @@ def test_evaluate_policy_accepts_supervisor(name, tiny_ppo_dir):
     rewards, lengths = evaluate_policy(sup, env, n_eval_episodes=1, return_episode_rewards=True)
     env.close()
     # the same episode stepped by hand (T is deterministic): evaluate_policy ran the supervisor
+    # (a stateful supervisor, e.g. the residual's running maxima, starts a new episode)
     env = make_env()
     obs, _ = env.reset(seed=0)
     total, n, done = 0.0, 0, False
     while not done:
-        action, _ = sup.predict(obs, deterministic=True)
+        action, _ = sup.predict(obs, episode_start=np.array([n == 0]), deterministic=True)
         obs, r, terminated, truncated, _ = env.step(action)
         total, n, done = total + r, n + 1, terminated or truncated
     env.close()
