@@ -22,6 +22,13 @@ Feature sets (:data:`FEATURE_SETS`):
   episode (0 at the first observation). The running state lives in :class:`FeatureState`,
   reset at each env's episode start (``predict(..., episode_start=...)``).
 
+A ``speed_guard`` (on, full) adds a causal safety layer on the robot's joint speed: with
+s = max_i |θ̇_i|/θ̇_max of the current observation and the ramp ρ = clip((s − on)/(full − on),
+0, 1), γ ≥ γ_min^(1 − ρ), i.e. nothing below s = on, γ pushed up log-linearly towards 1 (the
+speed-reducing law u_SRM alone) as s approaches ``full``. Speeds are what γ trades energy
+against; a correction that lowers γ on a maneuver it did not see can run into the limit, which
+the guard steers away from. Trained with the guard in place (``residual_es.speed_guard``).
+
 The parameters live in one JSON file (``policy.json`` of a run directory), loaded by
 :meth:`ResidualFuzzy.from_file` (registry type ``residual``). Format ``/2`` stores the feature
 set, the hidden width and the flat parameter vector; format ``/1`` files (linear, ``current``,
@@ -136,8 +143,8 @@ class ResidualFuzzy(Supervisor):
     :data:`FEATURE_SETS`), ``hidden`` (0 … :data:`MAX_HIDDEN` tanh units), ``scale`` (s,
     decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``base`` (a key of
     :data:`BASES`; ``mixture`` ignores ``base_case`` but for the record), ``speed_limit_deg_s``
-    of the fuzzy cases (default the thesis' 135 °/s). Stateful when ``feature_set`` is
-    ``stateful``."""
+    of the fuzzy cases (default the thesis' 135 °/s), ``speed_guard`` (None or (on, full), the
+    module docstring). Stateful when ``feature_set`` is ``stateful``."""
 
     def __init__(
         self,
@@ -152,6 +159,7 @@ class ResidualFuzzy(Supervisor):
         scale: float = 1.0,
         gamma_min: float = 1e-5,
         speed_limit_deg_s: float | None = None,
+        speed_guard: Any = None,
         info: dict | None = None,
     ) -> None:
         if base_case not in CASES:
@@ -181,6 +189,7 @@ class ResidualFuzzy(Supervisor):
             raise ValueError(f"scale: must be a finite number in (0, 10], got {scale!r}")
         if not (0.0 < float(gamma_min) < 1.0):
             raise ValueError(f"gamma_min: must be in (0, 1), got {gamma_min!r}")
+        self.speed_guard = check_speed_guard(speed_guard)
         kw = {} if speed_limit_deg_s is None else {"speed_limit_deg_s": speed_limit_deg_s}
         self.base = FuzzySupervisor.from_case(base_case, **kw)
         self.base_case, self.feature_set, self.hidden = base_case, feature_set, hidden
@@ -243,6 +252,7 @@ class ResidualFuzzy(Supervisor):
             "std": self.std.tolist(),
             "scale": self.scale,
             "gamma_min": self.gamma_min,
+            "speed_guard": None if self.speed_guard is None else list(self.speed_guard),
             "info": self.info,
         }
 
@@ -281,6 +291,7 @@ class ResidualFuzzy(Supervisor):
             scale=data["scale"],
             gamma_min=data["gamma_min"],
             speed_limit_deg_s=data.get("speed_limit_deg_s"),
+            speed_guard=None if v1 else data.get("speed_guard"),
             info=data.get("info"),
             **arch,
         )
@@ -318,7 +329,8 @@ def gamma_batch(
     nc = n_params(phi.shape[1], pol.hidden)
     corr = correction(phi, Z[:, :nc], rows, pol.hidden, pol.scale)
     if pol.base_kind == "case":
-        return np.clip(np.asarray(pol.base._gamma(obs)) * 10.0**corr, pol.gamma_min, 1.0)
+        gamma = np.clip(np.asarray(pol.base._gamma(obs)) * 10.0**corr, pol.gamma_min, 1.0)
+        return gamma if pol.speed_guard is None else _guarded(pol, gamma, obs)
     phi = np.where(np.isfinite(phi), phi, 0.0)
     G = Z[rows, nc:].reshape(len(rows), N_COMPONENTS, phi.shape[1] + 1)
     logits = np.einsum("ikj,ij->ik", G[:, :, :-1], phi) + G[:, :, -1]
@@ -327,4 +339,34 @@ def gamma_batch(
     g += [np.full(obs.shape[0], v) for v in MIXTURE_FIXED]
     log_g = np.log10(np.maximum(np.stack(g, axis=1), pol.gamma_min))
     base = np.einsum("ik,ik->i", wts, log_g) / wts.sum(axis=1)
-    return np.clip(10.0 ** (base + corr), pol.gamma_min, 1.0)
+    gamma = np.clip(10.0 ** (base + corr), pol.gamma_min, 1.0)
+    return gamma if pol.speed_guard is None else _guarded(pol, gamma, obs)
+
+
+def _guarded(pol: ResidualFuzzy, gamma: np.ndarray, obs: np.ndarray) -> np.ndarray:
+    return speed_guard(gamma, obs, *pol.speed_guard, pol.gamma_min)
+
+
+def check_speed_guard(value: Any) -> tuple[float, float] | None:
+    """``speed_guard`` as (on, full) with 0 < on < full <= 2 (speed ratios), or None."""
+    if value is None:
+        return None
+    try:
+        on, full = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"speed_guard: expected null or [on, full] (two speed ratios), got {value!r}"
+        ) from None
+    if not (0.0 < on < full <= 2.0):
+        raise ValueError(f"speed_guard: need 0 < on < full <= 2, got [{on}, {full}]")
+    return on, full
+
+
+def speed_guard(
+    gamma: np.ndarray, obs: np.ndarray, on: float, full: float, gamma_min: float
+) -> np.ndarray:
+    """γ raised to at least γ_min^(1 − ρ), ρ = clip((s − on)/(full − on), 0, 1), s the largest
+    |θ̇_i|/θ̇_max of each observation (the module docstring)."""
+    s = np.abs(np.asarray(obs, np.float64)[:, O.SPEED_RATIO]).max(axis=1)
+    rho = np.clip((np.where(np.isfinite(s), s, full) - on) / (full - on), 0.0, 1.0)
+    return np.maximum(gamma, gamma_min ** (1.0 - rho))

@@ -379,3 +379,65 @@ def test_training_batch_equals_the_supervisor_on_the_env(base):
             m = episode_metrics(r)
             assert ef[j, i] == pytest.approx(m.Ef_integral, rel=1e-9)
             assert peak[j, i] == pytest.approx(m.peak_speed, rel=1e-9)
+
+
+# --- the speed guard ---------------------------------------------------------------------------
+
+
+def test_speed_guard_formula_and_bounds():
+    """γ_min^(1 − ρ): no effect below ``on``, γ = 1 from ``full`` on, log-linear between, never
+    lowers γ; a non-finite speed counts as ``full``."""
+    from flexbase.supervisors.residual import speed_guard
+
+    gmin, on, full = 1e-4, 0.6, 0.9
+    s = np.array([0.0, 0.3, 0.6, 0.75, 0.9, 1.2, np.nan])
+    obs = np.zeros((s.size, O.OBS_DIM))
+    obs[:, O.SPEED_RATIO.start + 1] = -s  # the largest |ratio| counts, whatever its sign
+    low = np.full(s.size, 1e-4)
+    got = speed_guard(low, obs, on, full, gmin)
+    np.testing.assert_allclose(got, [1e-4, 1e-4, 1e-4, 1e-2, 1.0, 1.0, 1.0], rtol=1e-12)
+    high = np.full(s.size, 0.5)
+    np.testing.assert_array_equal(speed_guard(high, obs, on, full, gmin)[:4], high[:4])
+
+
+def test_speed_guard_roundtrip_and_errors(tmp_path):
+    pol = _stateful_policy(hidden=0)
+    assert pol.speed_guard is None
+    d = pol.to_dict()
+    d["speed_guard"] = [0.6, 0.9]
+    guarded = ResidualFuzzy.from_dict(d)
+    assert guarded.speed_guard == (0.6, 0.9)
+    path = guarded.save(tmp_path / "p.json")
+    assert ResidualFuzzy.from_file(path).speed_guard == (0.6, 0.9)
+    obs = _obs()
+    g0 = _episode(pol, [obs])[0]
+    g1 = _episode(guarded, [obs])[0]
+    s = np.abs(obs[:, O.SPEED_RATIO]).max(axis=1)
+    assert (g1 >= g0).all() and np.array_equal(g1[s <= 0.6], g0[s <= 0.6])
+    assert (g1[s >= 0.9] == 1.0).all()
+    for bad in ([0.9, 0.6], [0.6], "fast", [0.0, 0.5], [0.5, 2.5]):
+        with pytest.raises(ValueError, match="speed_guard"):
+            ResidualFuzzy.from_dict({**d, "speed_guard": bad})
+    with pytest.raises(ConfigError, match=r"residual_es.speed_guard"):
+        validate_config({**TINY, "residual_es": {"speed_guard": [0.9, 0.6]}})
+    with pytest.raises(ConfigError, match=r"residual_es.speed_guard"):
+        validate_config({**TINY, "residual_es": {"speed_guard": [0.6]}})
+
+
+def test_speed_guard_keeps_an_aggressive_correction_under_the_limit():
+    """A correction pinned at −2 decades below fuzzy case 1 drives the robot past 135 °/s on T;
+    the guard (on 0.6, full 0.9) keeps the same policy under the limit and stable."""
+    from flexbase_env.metrics import episode_metrics
+    from flexbase_env.rollout import rollout_batch
+
+    rng = np.random.default_rng(1)
+    kw = dict(scale=2.0, gamma_min=1e-5)
+    args = ("case1", np.append(np.zeros(N_FEATURES), -20.0), rng.normal(0, 1, N_FEATURES))
+    std = np.ones(N_FEATURES)
+    free = ResidualFuzzy(*args, std, **kw)
+    guarded = ResidualFuzzy(*args, std, speed_guard=(0.6, 0.9), **kw)
+    m_free, m_guard = (
+        episode_metrics(rollout_batch(p, 1, maneuver="T")[0]) for p in (free, guarded)
+    )
+    assert m_free.unstable or m_free.peak_speed > 135.0
+    assert not m_guard.unstable and m_guard.peak_speed < 135.0

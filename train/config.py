@@ -44,7 +44,7 @@ from typing import Any
 from flexbase.supervisors.gamma_map import GAMMA_MIN
 from flexbase.supervisors.obs_features import check_obs_features
 from flexbase.supervisors.ppo import ALGOS
-from flexbase.supervisors.residual import BASES, FEATURE_SETS, MAX_HIDDEN
+from flexbase.supervisors.residual import BASES, FEATURE_SETS, MAX_HIDDEN, check_speed_guard
 
 from flexbase_env.config import (
     LAWS,
@@ -173,6 +173,13 @@ class SACConfig:
     target_entropy: Any = setting("auto")
 
 
+def _speed_guard(path: str, value: Any) -> Any:
+    try:
+        return check_speed_guard(value)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
 @dataclass(frozen=True)
 class ResidualESConfig:
     """CMA-ES training of the residual-fuzzy supervisor (``algo: residual_es``;
@@ -186,6 +193,9 @@ class ResidualESConfig:
     base: str = setting("case", choices=BASES)
     scale: float = setting(1.0, 0.0, 10.0, lo_open=True)
     gamma_min: float = setting(1e-5, 0.0, 1.0, lo_open=True, hi_open=True)
+    speed_guard: tuple[float, ...] | None = setting(
+        None, 0.0, 2.0, length=2, check=_speed_guard, doc="null or [on, full] speed ratios"
+    )
     n_random: int = setting(96, 0, 10_000)
     train_seed: int = setting(3000, 0, 2**31 - 1)
     popsize: int = setting(24, 2, 10_000)

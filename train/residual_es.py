@@ -189,6 +189,7 @@ def _policy(z, state, es, info) -> ResidualFuzzy:
         base=state["base"],
         scale=es["scale"],
         gamma_min=es["gamma_min"],
+        speed_guard=es["speed_guard"],
         info=info,
     )
 
