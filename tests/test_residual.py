@@ -441,3 +441,16 @@ def test_speed_guard_keeps_an_aggressive_correction_under_the_limit():
     )
     assert m_free.unstable or m_free.peak_speed > 135.0
     assert not m_guard.unstable and m_guard.peak_speed < 135.0
+
+
+def test_deploy_time_guard_is_written_but_not_trained_with(tmp_path):
+    """guard_in_training false: the same search as without a guard; the saved policies carry
+    the guard."""
+    es = {**TINY["residual_es"], "speed_guard": [0.6, 0.9]}
+    runs = {}
+    for name, extra in (("none", {"speed_guard": None}), ("deploy", {"guard_in_training": False})):
+        cfg = {**TINY, "residual_es": {**es, **extra}}
+        assert _train(tmp_path, tmp_path / name, cfg=cfg) == 0
+        runs[name] = json.loads((tmp_path / name / "policy.json").read_text())
+    assert runs["none"]["params"] == runs["deploy"]["params"]
+    assert runs["none"]["speed_guard"] is None and runs["deploy"]["speed_guard"] == [0.6, 0.9]

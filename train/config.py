@@ -196,6 +196,9 @@ class ResidualESConfig:
     speed_guard: tuple[float, ...] | None = setting(
         None, 0.0, 2.0, length=2, check=_speed_guard, doc="null or [on, full] speed ratios"
     )
+    guard_in_training: bool = setting(
+        True, doc="false: the guard is written into the saved policies only (deploy-time)"
+    )
     n_random: int = setting(96, 0, 10_000)
     train_seed: int = setting(3000, 0, 2**31 - 1)
     popsize: int = setting(24, 2, 10_000)

@@ -19,6 +19,10 @@ at the fuzzy base case. Each generation runs all
 ``popsize`` candidates × training maneuvers as one batched vector env (one compiled kernel call
 per step, blocks of envs over numba's threads).
 
+``residual_es.speed_guard`` (see :mod:`flexbase.supervisors.residual`) is part of the candidates
+during the search and the validation (``guard_in_training: true``) or only of the saved policies
+(``false``: a deploy-time safety filter that neither the optimiser nor the model selection sees).
+
 Maneuvers: training = T, Y and ``residual_es.n_random`` random maneuvers of
 ``residual_es.train_seed``; validation (model selection) = T, Y and ``eval.n_random`` of
 ``eval.seed``, as for PPO; both seeds must differ from each other and from the harness' test
@@ -178,7 +182,8 @@ def _feature_stats(maneuvers, kw, base_case, feature_set) -> tuple[np.ndarray, n
     return phi.mean(axis=0), phi.std(axis=0) + 1e-8
 
 
-def _policy(z, state, es, info) -> ResidualFuzzy:
+def _policy(z, state, es, info, guard: bool = True) -> ResidualFuzzy:
+    """The supervisor of parameter vector z; ``guard``: with ``residual_es.speed_guard``."""
     return ResidualFuzzy(
         state["base_case"],
         z,
@@ -189,7 +194,7 @@ def _policy(z, state, es, info) -> ResidualFuzzy:
         base=state["base"],
         scale=es["scale"],
         gamma_min=es["gamma_min"],
-        speed_guard=es["speed_guard"],
+        speed_guard=es["speed_guard"] if guard else None,
         info=info,
     )
 
@@ -280,7 +285,8 @@ def train(
             )
     if not np.isfinite(state["best"]).all() or not np.isfinite(state["best_val"]).all():
         raise SetupError("a training or validation maneuver has no qualified competitor")
-    arch = _policy(np.zeros(opt.N), state, es, None)
+    # the optimiser and the validation see the guard only with guard_in_training
+    arch = _policy(np.zeros(opt.N), state, es, None, guard=es["guard_in_training"])
     train_pb = _Problem(train_set, kw, es["popsize"], arch)
     val_pb = _Problem(val_set, kw, 1, arch)
     meta = {"command": command, "algo": "residual_es", "base_case": base_case}
