@@ -14,7 +14,7 @@ residual_es:
   hidden: 0
   scale: 2.0                 # the correction spans 10^-2 .. 10^2 of the fuzzy gamma
   gamma_min: 1.0e-5
-  speed_guard: [0.6, 0.9]    # gamma >= gamma_min^(1 - rho), rho: max speed ratio from 0.6 to 0.9
+  speed_guard: [0.5, 0.85]   # gamma >= gamma_min^(1 - rho), rho: max speed ratio from 0.5 to 0.85
   guard_in_training: false   # the guard is written into the saved policies only
   n_random: 96               # training: T, Y + 96 random maneuvers of train_seed
   train_seed: 3000
