@@ -27,7 +27,8 @@ s = max_i |θ̇_i|/θ̇_max of the current observation and the ramp ρ = clip((s
 0, 1), γ ≥ γ_min^(1 − ρ), i.e. nothing below s = on, γ pushed up log-linearly towards 1 (the
 speed-reducing law u_SRM alone) as s approaches ``full``. Speeds are what γ trades energy
 against; a correction that lowers γ on a maneuver it did not see can run into the limit, which
-the guard steers away from. Trained with the guard in place (``residual_es.speed_guard``).
+the guard steers away from. The trainer applies it in the search or only to the saved policies
+(``residual_es.speed_guard``, ``guard_in_training``).
 
 The parameters live in one JSON file (``policy.json`` of a run directory), loaded by
 :meth:`ResidualFuzzy.from_file` (registry type ``residual``). Format ``/2`` stores the feature
