@@ -454,3 +454,9 @@ def test_deploy_time_guard_is_written_but_not_trained_with(tmp_path):
         runs[name] = json.loads((tmp_path / name / "policy.json").read_text())
     assert runs["none"]["params"] == runs["deploy"]["params"]
     assert runs["none"]["speed_guard"] is None and runs["deploy"]["speed_guard"] == [0.6, 0.9]
+
+
+def test_packaged_guard_policy_carries_its_guard():
+    sup = make_supervisor("residual_guard")
+    assert isinstance(sup, ResidualFuzzy)
+    assert sup.speed_guard == (0.5, 0.85) and sup.scale == 2.0 and sup.stateful
