@@ -5,13 +5,13 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from flexbase_env.config import write_atomic
 
 
 def plain(x: Any) -> Any:
@@ -47,27 +47,12 @@ def sha256_file(path: str | Path) -> str:
 
 
 def write_json_atomic(path: str | Path, obj: Any) -> None:
-    """Write ``obj`` as JSON to ``path`` atomically: a temporary file in the same directory,
-    then ``os.replace``; on any error the temporary file is removed and
-    ``path`` is left untouched."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        # json.dumps (the C encoder; json.dump to a file uses the slow pure-Python one)
-        text = json.dumps(obj, allow_nan=False, separators=(",", ":"))
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        # No fsync: atomic against an interrupted or failing writer (the case that matters for
-        # resuming a grid); after a power loss a damaged file fails to parse and the run is
-        # simply redone (see load_result).
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write ``obj`` as compact JSON to ``path`` atomically
+    (:func:`flexbase_env.config.write_atomic`: on any error ``path`` is left untouched); after
+    a power loss a damaged file fails to parse and the run is simply redone (see
+    :func:`load_result`)."""
+    # json.dumps (the C encoder; json.dump to a file uses the slow pure-Python one)
+    write_atomic(path, json.dumps(obj, allow_nan=False, separators=(",", ":")))
 
 
 def result_path(runs_dir: str | Path, key: str) -> Path:

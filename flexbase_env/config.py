@@ -30,7 +30,9 @@ import dataclasses
 import functools
 import math
 import numbers
+import os
 import re
+import tempfile
 import textwrap
 import types
 import typing
@@ -104,13 +106,30 @@ def write_yaml(
 ) -> Path:
     """Write a mapping as YAML (keys in order; ``header`` lines as comments) atomically: a
     temporary file beside ``path``, then a rename. Read back by :func:`read_yaml`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = "".join(f"# {h}\n" for h in header.splitlines())
     text += yaml.safe_dump(dict(data), sort_keys=False, default_flow_style=flow)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    return write_atomic(path, text)
+
+
+def write_atomic(path: str | Path, data: str | bytes) -> Path:
+    """Write ``data`` (text as UTF-8, or bytes) to ``path`` atomically: a temporary file in the
+    same folder (made if missing), then ``os.replace``. On any error the temporary file is
+    removed and ``path`` is left as it was. No fsync: this guards against an interrupted or
+    failing writer (what resuming a run needs), not against a power loss."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
     return path
 
 

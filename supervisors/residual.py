@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from flexbase_env import observation as O
+from flexbase_env.config import write_atomic
 
 from .base import Supervisor
 from .fuzzy import CASES, FuzzySupervisor
@@ -259,12 +260,7 @@ class ResidualFuzzy(Supervisor):
 
     def save(self, path: str | Path) -> Path:
         """Write the policy JSON (format /2) atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1), encoding="utf-8")
-        tmp.replace(path)
-        return path
+        return write_atomic(path, json.dumps(self.to_dict(), indent=1))
 
     @classmethod
     def from_dict(cls, data: Any) -> ResidualFuzzy:

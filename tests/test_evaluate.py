@@ -20,6 +20,7 @@ from flexbase.evaluate.config import load_evaluate_config, validate
 from flexbase.evaluate.report import write_report
 from flexbase.evaluate.study import run_study, study
 
+from flexbase_env import config as config_mod
 from flexbase_env.config import ConfigError
 
 #: short episodes: T_m = 3 s, 1·T_m at Δt = 0.02 s → 150 steps
@@ -115,9 +116,9 @@ class _HalfWriter:
 
 def test_result_written_atomically(tmp_path, monkeypatch):
     specs = tiny_specs()[:2]
-    real_fdopen = store.os.fdopen
+    real_fdopen = config_mod.os.fdopen  # the atomic writer of store.write_json_atomic
     monkeypatch.setattr(
-        store.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k))
+        config_mod.os, "fdopen", lambda fd, *a, **k: _HalfWriter(real_fdopen(fd, *a, **k))
     )
     g = P.run_grid(specs, tmp_path, jobs=1, progress=False)
     assert g.executed == 0 and len(g.failures) == 2

@@ -125,6 +125,30 @@ def test_score_ranks_wins_losses_and_violations():
     assert s[0] < 0 < s[1] < s[3] < s[2]
 
 
+def test_win_weight_counts_near_misses_more_than_hopeless_losses():
+    es = {"hinge": 2.0, "margin": 0.02, "speed_margin": 0.97}
+    best = np.full(5, 10.0)
+    ef = 10.0 * np.exp([-0.5, -0.02, 0.0, 0.5, 0.0])  # a clear win, at the margin, ..., a loss
+    peak = np.array([100.0, 100.0, 100.0, 100.0, 134.0])  # the last: a violation
+    bad = np.zeros(5, bool)
+    plain = score(ef, peak, bad, best, es, limit=135.0)
+    np.testing.assert_array_equal(
+        plain, score(ef, peak, bad, best, {**es, "win_weight": 0.0}, 135.0)
+    )
+    w = {**es, "win_weight": 0.5, "win_width": 0.02}
+    extra = score(ef, peak, bad, best, w, limit=135.0) - plain
+    assert extra[0] == pytest.approx(0.0, abs=1e-9)  # a clear win: nothing added
+    assert extra[1] == pytest.approx(0.25)  # at lr = -margin: half the weight
+    assert extra[2] == pytest.approx(0.5 / (1.0 + np.exp(-1.0)))
+    assert extra[3] == pytest.approx(0.5) and extra[4] == pytest.approx(0.5)  # a loss: all of it
+    # the smoothed count saturates: a step of 0.01 in log ratio moves a near miss (slope
+    # w / (4 width) = 6.25 at the margin) and not a hopeless loss
+    moved = score(ef * np.exp(0.01), peak, bad, best, w, 135.0)
+    gain = (moved - score(ef * np.exp(0.01), peak, bad, best, es, 135.0)) - extra
+    assert gain[1] == pytest.approx(0.5 * (1.0 / (1.0 + np.exp(-0.5)) - 0.5))
+    assert 0.06 < gain[1] and abs(gain[3]) < 1e-9
+
+
 TINY = {
     "algo": "residual_es",
     "residual_es": {
@@ -176,6 +200,10 @@ def test_config_checks():
         validate_config({**TINY, "residual_es": {"popsize": 1}})
     with pytest.raises(ConfigError, match=r"residual_es.hidden.*\[0, 64\]"):
         validate_config({**TINY, "residual_es": {"hidden": 65}})
+    with pytest.raises(ConfigError, match=r"residual_es.win_width"):
+        validate_config({**TINY, "residual_es": {"win_width": 0.0}})
+    with pytest.raises(ConfigError, match=r"residual_es.win_weight"):
+        validate_config({**TINY, "residual_es": {"win_weight": -1.0}})
     with pytest.raises(ConfigError, match="residual_es.feature_set.*stateful"):
         validate_config({**TINY, "residual_es": {"feature_set": "future"}})
     assert load_config(CONFIG_DIR / "train" / "residual_es.yaml")["algo"] == "residual_es"

@@ -206,6 +206,10 @@ class ResidualESConfig:
     sigma0: float = setting(0.3, 0.0, 10.0, lo_open=True)
     hinge: float = setting(2.0, 0.0)
     margin: float = setting(0.02, 0.0, 1.0)
+    win_weight: float = setting(
+        0.0, 0.0, doc="weight of the smoothed loss indicator in the score (0: the hinge alone)"
+    )
+    win_width: float = setting(0.02, 0.0, 1.0, lo_open=True, doc="its width in log ratio")
     speed_margin: float = setting(0.97, 0.5, 1.0)
     eval_every: int = setting(5, 1)
 

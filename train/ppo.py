@@ -24,6 +24,7 @@ logged twice) or ``overwrite`` (the folder is emptied first).
 from __future__ import annotations
 
 import copy
+import io
 import platform
 import re
 import shutil
@@ -39,7 +40,7 @@ from flexbase.supervisors.policy_dir import PolicyDir
 from flexbase.supervisors.ppo import algo_class
 
 import flexbase_env  # noqa: F401  (registers FlexBase-v0, -v1)
-from flexbase_env.config import to_dict, write_yaml
+from flexbase_env.config import to_dict, write_atomic, write_yaml
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import random_set
 
@@ -306,13 +307,12 @@ def truncate_tensorboard(tb_dir: Path, up_to: int) -> None:
         kept = [e for e in events if e.step <= up_to or e.HasField("file_version")]
         if len(kept) == len(events):
             continue
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as fh:
-            w = RecordWriter(fh)
-            for e in kept:
-                w.write(e.SerializeToString())
-            w.flush()
-        tmp.replace(path)
+        buf = io.BytesIO()
+        w = RecordWriter(buf)
+        for e in kept:
+            w.write(e.SerializeToString())
+        w.flush()
+        write_atomic(path, buf.getvalue())
 
 
 def write_config(path: Path, cfg: dict, meta: dict) -> None:

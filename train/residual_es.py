@@ -6,16 +6,22 @@ time-integrated base energy of the candidate, E(m), against the best *qualified*
 competitor, E*(m) (the fixed γ of the thesis set and the four fuzzy cases; a run qualifies when
 stable and under the 135 °/s limit), as
 
-    score(m) = log(E/E*) + hinge · max(log(E/E*) + margin, 0)     if the candidate qualifies
-    score(m) = 1 + 10 · max(peak/limit − speed_margin, 0)          else (peak ≥ speed_margin·limit
-                                                                        or unstable)
+    score(m) = log(E/E*) + hinge · max(log(E/E*) + margin, 0)
+               + win_weight · σ((log(E/E*) + margin) / win_width)   if the candidate qualifies
+    score(m) = 1 + 10 · max(peak/limit − speed_margin, 0) + win_weight
+                                                           else (peak ≥ speed_margin·limit
+                                                                 or unstable)
 
-and the fitness is the mean score: every maneuver weighs the same whatever its energy (a
-ratio), losses weigh more than wins (the hinge), and the speed limit is a constraint with a
-margin. CMA-ES (``cma``, the package's optimiser since the oracle) searches the parameter
-vector of the supervisor (the linear layer (w, c), plus the hidden layer when
-``residual_es.hidden`` > 0, on the features ``residual_es.feature_set``), starting at 0, i.e.
-at the fuzzy base case. Each generation runs all
+(σ the logistic function) and the fitness is the mean score: every maneuver weighs the same
+whatever its energy (a ratio), losses weigh more than wins (the hinge), and the speed limit is a
+constraint with a margin. With ``win_weight`` > 0 the mean also counts the lost maneuvers,
+smoothed over ``win_width`` in log ratio: a near miss that can be turned into a win weighs
+more than a hopeless loss, which the hinge alone weighs by its size.
+
+CMA-ES (``cma``, the package's optimiser since the oracle) searches the parameter vector of
+the supervisor (the linear layer (w, c), plus the hidden layer when ``residual_es.hidden`` > 0,
+on the features ``residual_es.feature_set``), starting at 0, i.e. at the fuzzy base case.
+Each generation runs all
 ``popsize`` candidates × training maneuvers as one batched vector env (one compiled kernel call
 per step, blocks of envs over numba's threads).
 
@@ -58,7 +64,9 @@ from flexbase.supervisors.residual import (
     gamma_batch,
     n_params,
 )
+from scipy.special import expit
 
+from flexbase_env.config import write_atomic
 from flexbase_env.env import FlexBaseEnv
 from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
 from flexbase_env.vector import FlexBaseVectorEnv
@@ -128,6 +136,10 @@ def score(ef, peak, bad, best, es: dict, limit: float) -> np.ndarray:
     viol = bad | (peak >= es["speed_margin"] * limit)
     ok_score = lr + es["hinge"] * np.maximum(lr + es["margin"], 0.0)
     bad_score = 1.0 + 10.0 * np.maximum(peak / limit - es["speed_margin"], 0.0)
+    w = es.get("win_weight", 0.0)
+    if w:  # expit: the logistic function without overflow
+        ok_score = ok_score + w * expit((lr + es["margin"]) / es["win_width"])
+        bad_score = bad_score + w
     return np.where(viol, bad_score, ok_score)
 
 
@@ -197,13 +209,6 @@ def _policy(z, state, es, info, guard: bool = True) -> ResidualFuzzy:
         speed_guard=es["speed_guard"] if guard else None,
         info=info,
     )
-
-
-def _save_pickle(path: Path, obj: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(obj, fh)
-    tmp.replace(path)
 
 
 def train(
@@ -322,7 +327,7 @@ def train(
         state["history"].append(row)
         with open(csv_path, "a", newline="") as fh:
             csv.writer(fh).writerow(row)
-        _save_pickle(out / "checkpoint.pkl", state)
+        write_atomic(out / "checkpoint.pkl", pickle.dumps(state))
         if progress:
             print(
                 f"generation {gen + 1}/{es['generations']}: best fitness {row[1]:.4f}, wins "
