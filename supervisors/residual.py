@@ -21,6 +21,12 @@ Feature sets (:data:`FEATURE_SETS`):
   log10 |ẍ_cmd| (both components) and of max_i |speed_ratio_i|, and the step index k of the
   episode (0 at the first observation). The running state lives in :class:`FeatureState`,
   reset at each env's episode start (``predict(..., episode_start=...)``).
+* ``scale`` (29): ``stateful`` plus log10 ‖p‖ and log10 ‖ṗ‖ of the base deflection and its rate
+  (rad, rad/s; current and running maxima). E_f/Ē_f is normalised per maneuver and ẍ_cmd does
+  not depend on the payload, so neither tells a 3 kg payload from a 1 t one; the base's absolute
+  response does: on the training maneuvers log max ‖ṗ‖ − log max ‖ẍ_cmd‖ over the first 0.1 s
+  predicts log payload mass with correlation 0.95. Which competitor is best depends mostly on
+  the payload (fixed γ = 1e-3 for the lightest, fuzzy case 1 for the heaviest).
 
 A ``speed_guard`` (on, full) adds a causal safety layer on the robot's joint speed: with
 s = max_i |θ̇_i|/θ̇_max of the current observation and the ramp ρ = clip((s − on)/(full − on),
@@ -54,12 +60,17 @@ from .fuzzy import CASES, FuzzySupervisor
 FORMAT = "flexbase-residual-fuzzy/2"
 FORMAT_V1 = "flexbase-residual-fuzzy/1"
 #: feature set → number of features (see the module docstring)
-FEATURE_SETS: dict[str, int] = {"current": O.GAMMA_PREV + 3, "stateful": O.GAMMA_PREV + 7}
+FEATURE_SETS: dict[str, int] = {
+    "current": O.GAMMA_PREV + 3,
+    "stateful": O.GAMMA_PREV + 7,
+    "scale": O.GAMMA_PREV + 11,
+}
 #: the ``current`` features: the observation entries but γ_prev, log10 E_f/Ē_f and log10 |ẍ_cmd|
 N_FEATURES = FEATURE_SETS["current"]
 #: the largest hidden width accepted
 MAX_HIDDEN = 64
 _LOG_FLOOR = 1e-6
+_BASE_FLOOR = 1e-10  # rad, rad/s: below every deflection of a moving payload
 _EF, _XDD = O.GAMMA_PREV, slice(O.GAMMA_PREV + 1, O.GAMMA_PREV + 3)  # columns of the logs in φ
 
 
@@ -77,11 +88,12 @@ def n_params(n_features: int, hidden: int, base: str = "case") -> int:
 
 
 class FeatureState:
-    """The running state of the ``stateful`` features for a batch of ``n`` envs: maxima of
-    (log10 E_f/Ē_f, log10 |ẍ_cmd|, max |speed_ratio|) and the step index of each episode."""
+    """The running state of the ``stateful`` and ``scale`` features for a batch of ``n`` envs:
+    maxima of (log10 E_f/Ē_f, log10 |ẍ_cmd|, max |speed_ratio|, log10 ‖p‖, log10 ‖ṗ‖; the last
+    two for ``scale`` only) and the step index of each episode."""
 
     def __init__(self, n: int) -> None:
-        self.max = np.full((n, 3), -np.inf)
+        self.max = np.full((n, 5), -np.inf)
         self.step = np.zeros(n)
 
     @property
@@ -99,7 +111,8 @@ def features(
     obs: np.ndarray, state: FeatureState | None = None, feature_set: str = "current"
 ) -> np.ndarray:
     """φ(o) before standardisation, shape (n_envs, FEATURE_SETS[feature_set]). For ``stateful``
-    ``state`` (of n_envs rows) is advanced by this observation: call once per env step."""
+    and ``scale`` ``state`` (of n_envs rows) is advanced by this observation: call once per env
+    step."""
     o = np.asarray(obs, np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         ef = np.log10(np.maximum(np.abs(o[:, O.BASE_ENERGY : O.BASE_ENERGY + 1]), _LOG_FLOOR))
@@ -107,15 +120,26 @@ def features(
     phi = np.concatenate([o[:, : O.GAMMA_PREV], ef, xdd], axis=1)
     if feature_set == "current":
         return phi
-    if feature_set != "stateful":
+    if feature_set not in ("stateful", "scale"):
         raise ValueError(f"feature_set must be one of {list(FEATURE_SETS)}; got {feature_set!r}")
     if state is None or state.n != o.shape[0]:
-        raise ValueError(f"the stateful features need a FeatureState of {o.shape[0]} envs")
-    now = np.stack(
-        [phi[:, _EF], phi[:, _XDD].max(axis=1), np.abs(o[:, O.SPEED_RATIO]).max(axis=1)], axis=1
-    )
-    state.max = np.fmax(state.max, now)  # NaN (never from the env) does not poison the maxima
-    out = np.concatenate([phi, state.max, state.step[:, None]], axis=1)
+        raise ValueError(f"the {feature_set} features need a FeatureState of {o.shape[0]} envs")
+    now = [phi[:, _EF], phi[:, _XDD].max(axis=1), np.abs(o[:, O.SPEED_RATIO]).max(axis=1)]
+    k = 3
+    if feature_set == "scale":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            base = [
+                np.log10(np.maximum(np.linalg.norm(o[:, sl], axis=1), _BASE_FLOOR))
+                for sl in (O.P, O.PD)
+            ]
+        now += base
+        k = 5
+    # NaN (never from the env) does not poison the maxima
+    state.max[:, :k] = np.fmax(state.max[:, :k], np.stack(now, axis=1))
+    cols = [phi, state.max[:, :3], state.step[:, None]]
+    if feature_set == "scale":
+        cols += [np.stack(base, axis=1), state.max[:, 3:5]]
+    out = np.concatenate(cols, axis=1)
     state.step = state.step + 1.0
     return out
 
@@ -146,7 +170,7 @@ class ResidualFuzzy(Supervisor):
     decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``base`` (a key of
     :data:`BASES`; ``mixture`` ignores ``base_case`` but for the record), ``speed_limit_deg_s``
     of the fuzzy cases (default the thesis' 135 °/s), ``speed_guard`` (None or (on, full), the
-    module docstring). Stateful when ``feature_set`` is ``stateful``."""
+    module docstring). Stateful unless ``feature_set`` is ``current``."""
 
     def __init__(
         self,
@@ -220,7 +244,7 @@ class ResidualFuzzy(Supervisor):
 
     @property
     def stateful(self) -> bool:
-        return self.feature_set == "stateful"
+        return self.feature_set != "current"
 
     # --- the episode state ------------------------------------------------------------------
     def reset(self) -> None:

@@ -17,7 +17,9 @@ from flexbase.supervisors.residual import (
     FORMAT_V1,
     MIXTURE_FIXED,
     N_FEATURES,
+    FeatureState,
     ResidualFuzzy,
+    features,
     n_params,
 )
 from flexbase.train.cli import main as train_main
@@ -25,7 +27,8 @@ from flexbase.train.config import load_config, validate_config
 from flexbase.train.residual_es import _Problem, score
 
 from flexbase_env import observation as O
-from flexbase_env.config import ConfigError, write_yaml
+from flexbase_env.config import ConfigError, ManeuverConfig, write_yaml
+from flexbase_env.vector import FlexBaseVectorEnv
 
 
 def _obs(n=200, seed=0):
@@ -287,6 +290,62 @@ def test_stateful_features_are_causal_and_reset_by_episode_start():
     np.testing.assert_array_equal(pol2._state.step, [1, 31, 1, 31])
     pol2.reset()
     np.testing.assert_array_equal(_episode(pol2, seq), ref)  # reset(): a fresh episode
+
+
+def test_scale_features_extend_stateful_and_are_causal():
+    seq = [_obs(n=4, seed=s) for s in range(12)]
+    st, sc = FeatureState(4), FeatureState(4)
+    for k, o in enumerate(seq):
+        a, b = features(o, st, "stateful"), features(o, sc, "scale")
+        assert b.shape == (4, FEATURE_SETS["scale"]) == (4, FEATURE_SETS["stateful"] + 4)
+        np.testing.assert_array_equal(b[:, : a.shape[1]], a)  # stateful unchanged
+        lp = np.log10(np.linalg.norm(o[:, O.P], axis=1))
+        lpd = np.log10(np.linalg.norm(o[:, O.PD], axis=1))
+        np.testing.assert_allclose(b[:, -4:-2], np.c_[lp, lpd], rtol=1e-12)
+        if k == 0:
+            first = b[:, -4:-2].copy()
+            running = first
+        running = np.maximum(running, b[:, -4:-2])
+        np.testing.assert_allclose(b[:, -2:], running, rtol=1e-12)  # running maxima
+    # at rest (p = ṗ = 0) the logs sit at the floor, finite
+    zero = _obs(n=2)
+    zero[:, O.P] = 0.0
+    zero[:, O.PD] = 0.0
+    assert np.isfinite(features(zero, FeatureState(2), "scale")).all()
+    pol = ResidualFuzzy(
+        "case1",
+        np.random.default_rng(0).normal(0, 0.5, n_params(FEATURE_SETS["scale"], 0, "mixture")),
+        np.zeros(FEATURE_SETS["scale"]),
+        np.ones(FEATURE_SETS["scale"]),
+        feature_set="scale",
+        base="mixture",
+    )
+    assert pol.stateful
+    ref = _episode(pol, seq)
+    later = [o.copy() for o in seq]
+    for o in later[6:]:
+        o[:, O.PD] *= 100.0
+    got = _episode(pol, later)
+    np.testing.assert_array_equal(got[:6], ref[:6])
+    assert np.abs(got[6:] - ref[6:]).max() > 1e-3
+
+
+def test_scale_features_tell_a_light_payload_from_a_heavy_one():
+    """The same command with payloads from 3 kg to 1 t: within 0.1 s the base's response,
+    log10 ‖p‖ and log10 ‖ṗ‖ (current and running max), grows with the payload, by more than half
+    a decade from 3 kg to 1 t (the robot's own links move the base too)."""
+    masses = (3.0, 100.0, 300.0, 1000.0)
+    mans = [ManeuverConfig(name=f"m{m:g}", payload_mass=m, d_m=(0.5, 0.3), T_m=3.0) for m in masses]
+    envs = FlexBaseVectorEnv(len(masses), autoreset_mode="Disabled", maneuver=mans, law="rw_de")
+    obs, _ = envs.reset(seed=0)
+    state = FeatureState(len(masses))
+    for _ in range(10):
+        phi = features(obs, state, "scale")
+        obs, *_ = envs.step(np.full((len(masses), 1), 1e-2, np.float32))
+    envs.close()
+    scale = phi[:, -4:]
+    assert (np.diff(scale, axis=0) > 0.1).all()  # each column rises with the payload
+    assert (scale[-1] - scale[0] > 0.5).all()
 
 
 @pytest.mark.parametrize("base", ["case", "mixture"])
