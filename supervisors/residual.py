@@ -5,7 +5,8 @@
 γ_base is one of the thesis' fuzzy cases (§7.3, Table V) evaluated on the same observation o
 (``base: case``), or (``base: mixture``) a soft choice among the four cases and the fixed γ of
 :data:`MIXTURE_FIXED`, log10 γ_base = Σ_k softmax(Bφ + β)_k log10 max(γ_k, γ_min) (at B = β =
-0 the geometric mean of the six),
+0 the geometric mean of the six; ``gate_features: summary``: the gate reads only the summary
+features of φ, those after the observation entries),
 φ the standardised features of :func:`features` and f a linear layer (w, c), optionally plus a
 hidden layer of ``hidden`` tanh units (A, b, v), learned by :mod:`flexbase.train.residual_es`:
 CMA-ES on the per-maneuver energy ratio to the best qualified thesis competitor. With all
@@ -76,14 +77,19 @@ _EF, _XDD = O.GAMMA_PREV, slice(O.GAMMA_PREV + 1, O.GAMMA_PREV + 3)  # columns o
 
 #: the bases: one fuzzy case, or a soft choice among the four cases and two fixed γ
 BASES = ("case", "mixture")
+#: the features of the mixture's gate: all of φ, or the summaries beyond the observation entries
+#: (log10 E_f/Ē_f, log10 |ẍ_cmd| and, per feature set, the running maxima, the step index, the
+#: base's log magnitudes): 3, 7 or 11 instead of 21, 25 or 29, a smaller search for CMA-ES
+GATE_FEATURES = ("all", "summary")
 #: the fixed γ among the components of the ``mixture`` base (after the four fuzzy cases)
 MIXTURE_FIXED = (1e-3, 1e-2)
 N_COMPONENTS = len(CASES) + len(MIXTURE_FIXED)
 
 
-def n_params(n_features: int, hidden: int, base: str = "case") -> int:
+def n_params(n_features: int, hidden: int, base: str = "case", gate_features: str = "all") -> int:
     """Length of the parameter vector z = (w, c, A (row-major), b, v[, B (row-major), β])."""
-    gate = N_COMPONENTS * (n_features + 1) if base == "mixture" else 0
+    n_gate = n_features - O.GAMMA_PREV if gate_features == "summary" else n_features
+    gate = N_COMPONENTS * (n_gate + 1) if base == "mixture" else 0
     return n_features + 1 + hidden * (n_features + 2) + gate
 
 
@@ -170,7 +176,8 @@ class ResidualFuzzy(Supervisor):
     decades, in (0, 10]), ``gamma_min`` (lower clip, in (0, 1)), ``base`` (a key of
     :data:`BASES`; ``mixture`` ignores ``base_case`` but for the record), ``speed_limit_deg_s``
     of the fuzzy cases (default the thesis' 135 °/s), ``speed_guard`` (None or (on, full), the
-    module docstring). Stateful unless ``feature_set`` is ``current``."""
+    module docstring), ``gate_features`` (a key of :data:`GATE_FEATURES`: what the ``mixture``
+    gate reads). Stateful unless ``feature_set`` is ``current``."""
 
     def __init__(
         self,
@@ -182,6 +189,7 @@ class ResidualFuzzy(Supervisor):
         feature_set: str = "current",
         hidden: int = 0,
         base: str = "case",
+        gate_features: str = "all",
         scale: float = 1.0,
         gamma_min: float = 1e-5,
         speed_limit_deg_s: float | None = None,
@@ -196,12 +204,16 @@ class ResidualFuzzy(Supervisor):
             )
         if base not in BASES:
             raise ValueError(f"base must be one of {list(BASES)}; got {base!r}")
+        if gate_features not in GATE_FEATURES:
+            raise ValueError(
+                f"gate_features must be one of {list(GATE_FEATURES)}; got {gate_features!r}"
+            )
         if isinstance(hidden, bool) or not isinstance(hidden, int) or not 0 <= hidden <= MAX_HIDDEN:
             raise ValueError(f"hidden: must be an integer in [0, {MAX_HIDDEN}], got {hidden!r}")
         nf = FEATURE_SETS[feature_set]
         vecs = {}
         for name, v, size in (
-            ("params", params, n_params(nf, hidden, base)),
+            ("params", params, n_params(nf, hidden, base, gate_features)),
             ("mean", mean, nf),
             ("std", std, nf),
         ):
@@ -219,7 +231,7 @@ class ResidualFuzzy(Supervisor):
         kw = {} if speed_limit_deg_s is None else {"speed_limit_deg_s": speed_limit_deg_s}
         self.base = FuzzySupervisor.from_case(base_case, **kw)
         self.base_case, self.feature_set, self.hidden = base_case, feature_set, hidden
-        self.base_kind = base
+        self.base_kind, self.gate_features = base, gate_features
         self.components = (
             [FuzzySupervisor.from_case(c, **kw) for c in sorted(CASES)] if base == "mixture" else []
         )
@@ -272,6 +284,7 @@ class ResidualFuzzy(Supervisor):
             "feature_set": self.feature_set,
             "hidden": self.hidden,
             "base": self.base_kind,
+            "gate_features": self.gate_features,
             "speed_limit_deg_s": self.base.speed_limit_deg_s,
             "params": self.params.tolist(),
             "mean": self.mean.tolist(),
@@ -305,6 +318,7 @@ class ResidualFuzzy(Supervisor):
         else:
             arch = {k: data[k] for k in ("params", "feature_set", "hidden")}
             arch["base"] = data.get("base", "case")
+            arch["gate_features"] = data.get("gate_features", "all")
         return cls(
             data["base_case"],
             mean=data["mean"],
@@ -353,6 +367,8 @@ def gamma_batch(
         gamma = np.clip(np.asarray(pol.base._gamma(obs)) * 10.0**corr, pol.gamma_min, 1.0)
         return gamma if pol.speed_guard is None else _guarded(pol, gamma, obs)
     phi = np.where(np.isfinite(phi), phi, 0.0)
+    if pol.gate_features == "summary":
+        phi = phi[:, O.GAMMA_PREV :]
     G = Z[rows, nc:].reshape(len(rows), N_COMPONENTS, phi.shape[1] + 1)
     logits = np.einsum("ikj,ij->ik", G[:, :, :-1], phi) + G[:, :, -1]
     wts = np.exp(logits - logits.max(axis=1, keepdims=True))

@@ -162,6 +162,7 @@ TINY = {
         "feature_set": "stateful",
         "hidden": 2,
         "base": "mixture",
+        "gate_features": "summary",
     },
     "eval": {"n_random": 1, "seed": 1000},
     "seed": 5,
@@ -174,7 +175,7 @@ def _train(tmp_path, out, *extra, cfg=TINY):
     return train_main(["--config", str(path), "--out", str(out), "--no-progress", *extra])
 
 
-def test_training_writes_the_run_and_resume_continues_exactly(tmp_path):
+def test_training_writes_the_run_and_resume_continues_exactly(tmp_path, capsys):
     assert _train(tmp_path, tmp_path / "full") == 0
     full = tmp_path / "full"
     rows = (full / "progress.csv").read_text().splitlines()
@@ -190,10 +191,16 @@ def test_training_writes_the_run_and_resume_continues_exactly(tmp_path):
         _train(tmp_path, tmp_path / "part", "--resume", str(tmp_path / "part/checkpoint.pkl")) == 0
     )
     resumed = ResidualFuzzy.from_file(tmp_path / "part")
-    assert (final.feature_set, final.hidden, final.base_kind) == ("stateful", 2, "mixture")
+    arch = (final.feature_set, final.hidden, final.base_kind, final.gate_features)
+    assert arch == ("stateful", 2, "mixture", "summary")
     np.testing.assert_array_equal(resumed.params, final.params)
     assert len((tmp_path / "part" / "progress.csv").read_text().splitlines()) == 4
     assert _train(tmp_path, full) == 2  # a finished run is not overwritten silently
+    # a checkpoint continues only with its architecture
+    other = {**TINY, "residual_es": {**TINY["residual_es"], "gate_features": "all"}}
+    ckpt = str(tmp_path / "part/checkpoint.pkl")
+    assert _train(tmp_path, tmp_path / "part", "--resume", ckpt, cfg=other) == 2
+    assert "residual_es.gate_features = 'summary'" in capsys.readouterr().err
 
 
 def test_config_checks():
@@ -240,17 +247,18 @@ def test_shipped_residual_policy_runs_stable_under_the_limit_and_beats_its_base_
 # --- format /2: the stateful features and the hidden layer ------------------------------------
 
 
-def _stateful_policy(hidden=3, seed=4, scale=1.0, base="case"):
+def _stateful_policy(hidden=3, seed=4, scale=1.0, base="case", gate="all"):
     rng = np.random.default_rng(seed)
     nf = FEATURE_SETS["stateful"]
     return ResidualFuzzy(
         "case1",
-        rng.normal(0, 0.5, n_params(nf, hidden, base)),
+        rng.normal(0, 0.5, n_params(nf, hidden, base, gate)),
         rng.normal(0, 1, nf),
         rng.uniform(0.5, 2, nf),
         feature_set="stateful",
         hidden=hidden,
         base=base,
+        gate_features=gate,
         scale=scale,
     )
 
@@ -348,11 +356,14 @@ def test_scale_features_tell_a_light_payload_from_a_heavy_one():
     assert (scale[-1] - scale[0] > 0.5).all()
 
 
-@pytest.mark.parametrize("base", ["case", "mixture"])
-def test_hidden_layer_and_base_are_the_documented_formula(base):
+@pytest.mark.parametrize(
+    ("base", "gate"), [("case", "all"), ("mixture", "all"), ("mixture", "summary")]
+)
+def test_hidden_layer_and_base_are_the_documented_formula(base, gate):
     """γ = clip(γ_base · 10^(s tanh(wᵀφ + c + vᵀ tanh(Aφ + b)))), written out per env; the
-    mixture base log10 γ_base = Σ softmax(Bφ + β)_k log10 max(γ_k, γ_min)."""
-    pol = _stateful_policy(hidden=3, scale=0.7, base=base)
+    mixture base log10 γ_base = Σ softmax(Bφ_g + β)_k log10 max(γ_k, γ_min), φ_g = φ (gate
+    ``all``) or its entries after the observation's (``summary``)."""
+    pol = _stateful_policy(hidden=3, scale=0.7, base=base, gate=gate)
     seq = [_obs(n=5, seed=s) for s in range(3)]
     g = _episode(pol, seq)
     nf, h = FEATURE_SETS["stateful"], 3
@@ -361,8 +372,9 @@ def test_hidden_layer_and_base_are_the_documented_formula(base):
     A = z[nf + 1 : nf + 1 + h * nf].reshape(h, nf)
     end = nf + 1 + h * (nf + 2)
     b, v = z[nf + 1 + h * nf : nf + 1 + h * nf + h], z[nf + 1 + h * nf + h : end]
-    gate = z[end:].reshape(-1, nf + 1)
-    assert gate.shape == ((6, nf + 1) if base == "mixture" else (0, nf + 1))
+    ng = nf - O.GAMMA_PREV if gate == "summary" else nf
+    gate = z[end:].reshape(-1, ng + 1)
+    assert gate.shape == ((6, ng + 1) if base == "mixture" else (0, ng + 1))
     cases = [FuzzySupervisor.from_case(f"case{j}") for j in (1, 2, 3, 4)]
     mx = np.full((5, 3), -np.inf)
     for k, o in enumerate(seq):
@@ -378,7 +390,7 @@ def test_hidden_layer_and_base_are_the_documented_formula(base):
             if base == "case":
                 lb = np.log10(gk[0])
             else:
-                a = gate[:, :-1] @ phi + gate[:, -1]
+                a = gate[:, :-1] @ phi[nf - ng :] + gate[:, -1]
                 lb = np.exp(a) @ np.log10(np.maximum(gk, 1e-5)) / np.exp(a).sum()
             want = np.clip(10 ** (lb + 0.7 * np.tanh(f)), 1e-5, 1.0)
             assert g[k, i] == pytest.approx(want, rel=1e-6)
@@ -426,6 +438,8 @@ def test_format_v2_roundtrip_and_errors(tmp_path):
         ("hidden", 3, f"params: expected {n_params(nf, 3, 'mixture')}"),
         ("base", "case", f"params: expected {n_params(nf, 2)}"),
         ("base", "oracle", "base must be one of"),
+        ("gate_features", "some", "gate_features must be one of"),
+        ("gate_features", "summary", f"params: expected {n_params(nf, 2, 'mixture', 'summary')}"),
         ("hidden", -1, r"hidden: must be an integer in \[0, 64\]"),
         ("hidden", 1.5, "hidden: must be an integer"),
         ("feature_set", "future", "feature_set must be one of"),

@@ -44,7 +44,13 @@ from typing import Any
 from flexbase.supervisors.gamma_map import GAMMA_MIN
 from flexbase.supervisors.obs_features import check_obs_features
 from flexbase.supervisors.ppo import ALGOS
-from flexbase.supervisors.residual import BASES, FEATURE_SETS, MAX_HIDDEN, check_speed_guard
+from flexbase.supervisors.residual import (
+    BASES,
+    FEATURE_SETS,
+    GATE_FEATURES,
+    MAX_HIDDEN,
+    check_speed_guard,
+)
 
 from flexbase_env.config import (
     LAWS,
@@ -191,6 +197,7 @@ class ResidualESConfig:
     feature_set: str = setting("current", choices=tuple(FEATURE_SETS))
     hidden: int = setting(0, 0, MAX_HIDDEN)
     base: str = setting("case", choices=BASES)
+    gate_features: str = setting("all", choices=GATE_FEATURES)
     scale: float = setting(1.0, 0.0, 10.0, lo_open=True)
     gamma_min: float = setting(1e-5, 0.0, 1.0, lo_open=True, hi_open=True)
     speed_guard: tuple[float, ...] | None = setting(

@@ -73,6 +73,8 @@ from flexbase_env.vector import FlexBaseVectorEnv
 
 from .ppo import OptionsError, SetupError, check_out, env_kwargs, validation_maneuvers, write_config
 
+#: the ``residual_es`` keys of the supervisor's architecture (fixed for a run; checked on resume)
+ARCH_KEYS = ("feature_set", "hidden", "base", "gate_features")
 #: the competitors of the goal: the thesis' fixed weights (§6, THESIS_GAMMAS) and fuzzy cases
 FUZZY_CASES: tuple[str, ...] = tuple(sorted(CASES))
 
@@ -204,6 +206,7 @@ def _policy(z, state, es, info, guard: bool = True) -> ResidualFuzzy:
         feature_set=state["feature_set"],
         hidden=state["hidden"],
         base=state["base"],
+        gate_features=state["gate_features"],
         scale=es["scale"],
         gamma_min=es["gamma_min"],
         speed_guard=es["speed_guard"] if guard else None,
@@ -257,10 +260,10 @@ def train(
             base_case = es["base_case"]
         ef_v, ok_v = competitor_table(val_set, kw, limit)
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
-        fs, hidden, base_kind = es["feature_set"], es["hidden"], es["base"]
+        fs, hidden, base_kind, gate = (es[k] for k in ARCH_KEYS)
         mean, std = _feature_stats(train_set, kw, base_case, fs)
         opt = cma.CMAEvolutionStrategy(
-            np.zeros(n_params(FEATURE_SETS[fs], hidden, base_kind)),
+            np.zeros(n_params(FEATURE_SETS[fs], hidden, base_kind, gate)),
             es["sigma0"],
             {"popsize": es["popsize"], "seed": cfg["seed"] + 1, "verbose": -9},
         )
@@ -271,6 +274,7 @@ def train(
             feature_set=fs,
             hidden=hidden,
             base=base_kind,
+            gate_features=gate,
             mean=mean,
             std=std,
             best=best,
@@ -282,7 +286,8 @@ def train(
     state.setdefault("feature_set", "current")  # a checkpoint of the linear current recipe
     state.setdefault("hidden", 0)
     state.setdefault("base", "case")
-    for key in ("feature_set", "hidden", "base"):
+    state.setdefault("gate_features", "all")
+    for key in ARCH_KEYS:
         if state[key] != es[key]:
             raise SetupError(
                 f"--resume: the checkpoint has residual_es.{key} = {state[key]!r}, the config "
@@ -295,7 +300,7 @@ def train(
     train_pb = _Problem(train_set, kw, es["popsize"], arch)
     val_pb = _Problem(val_set, kw, 1, arch)
     meta = {"command": command, "algo": "residual_es", "base_case": base_case}
-    meta.update({k: state[k] for k in ("feature_set", "hidden", "base")}, n_params=opt.N)
+    meta.update({k: state[k] for k in ARCH_KEYS}, n_params=opt.N)
     write_config(out / "config.yaml", cfg, meta)
     fields = ["generation", "best_fitness", "mean_fitness", "best_wins", "val_fitness", "val_wins"]
     csv_path = out / "progress.csv"
