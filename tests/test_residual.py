@@ -24,7 +24,7 @@ from flexbase.supervisors.residual import (
 )
 from flexbase.train.cli import main as train_main
 from flexbase.train.config import load_config, validate_config
-from flexbase.train.residual_es import _Problem, score
+from flexbase.train.residual_es import _Problem, optimizer, score
 
 from flexbase_env import observation as O
 from flexbase_env.config import ConfigError, ManeuverConfig, write_yaml
@@ -201,6 +201,21 @@ def test_training_writes_the_run_and_resume_continues_exactly(tmp_path, capsys):
     ckpt = str(tmp_path / "part/checkpoint.pkl")
     assert _train(tmp_path, tmp_path / "part", "--resume", ckpt, cfg=other) == 2
     assert "residual_es.gate_features = 'summary'" in capsys.readouterr().err
+
+
+def test_gate_sigma_widens_only_the_gate_block():
+    es = validate_config(TINY)["residual_es"]
+    nf = FEATURE_SETS["stateful"]
+    nc = n_params(nf, es["hidden"])  # the correction's parameters come first
+    base = np.asarray(optimizer(nf, {**es, "popsize": 400}, 0).ask())
+    wide = np.asarray(optimizer(nf, {**es, "popsize": 400, "gate_sigma": 5.0}, 0).ask())
+    assert base.shape[1] == wide.shape[1] == n_params(nf, 2, "mixture", "summary")
+    for Z in (base, wide):
+        assert Z[:, :nc].std() == pytest.approx(es["sigma0"], rel=0.05)
+    assert base[:, nc:].std() == pytest.approx(es["sigma0"], rel=0.05)
+    assert wide[:, nc:].std() == pytest.approx(5.0 * es["sigma0"], rel=0.05)
+    with pytest.raises(ConfigError, match=r"residual_es.gate_sigma"):
+        validate_config({**TINY, "residual_es": {"gate_sigma": 0.0}})
 
 
 def test_config_checks():

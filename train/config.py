@@ -211,6 +211,9 @@ class ResidualESConfig:
     popsize: int = setting(24, 2, 10_000)
     generations: int = setting(60, 1, 100_000)
     sigma0: float = setting(0.3, 0.0, 10.0, lo_open=True)
+    gate_sigma: float = setting(
+        1.0, 0.0, 100.0, lo_open=True, doc="sigma0 multiplier on the mixture gate's parameters"
+    )
     hinge: float = setting(2.0, 0.0)
     margin: float = setting(0.02, 0.0, 1.0)
     win_weight: float = setting(

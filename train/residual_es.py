@@ -214,6 +214,22 @@ def _policy(z, state, es, info, guard: bool = True) -> ResidualFuzzy:
     )
 
 
+def optimizer(n_features: int, es: dict, seed: int):
+    """The CMA-ES of a run: mean 0 (the base supervisor), step σ0 = ``sigma0``, times
+    ``gate_sigma`` on the mixture gate's parameters (B, β), whose logits need larger steps than
+    the correction to switch the base; CMA-ES seed ``seed + 1``."""
+    import cma
+
+    arch = (es["hidden"], es["base"], es["gate_features"])
+    n = n_params(n_features, *arch)
+    opts = {"popsize": es["popsize"], "seed": seed + 1, "verbose": -9}
+    if es["base"] == "mixture" and es["gate_sigma"] != 1.0:
+        stds = np.ones(n)
+        stds[n_params(n_features, es["hidden"]) :] = es["gate_sigma"]
+        opts["CMA_stds"] = stds
+    return cma.CMAEvolutionStrategy(np.zeros(n), es["sigma0"], opts)
+
+
 def train(
     cfg: dict,
     out: str | Path,
@@ -225,7 +241,6 @@ def train(
     **_: Any,
 ) -> dict[str, Any]:
     """Run (or continue) the CMA-ES training of the module docstring into ``out``."""
-    import cma
 
     es = cfg["residual_es"]
     out = Path(out)
@@ -262,11 +277,7 @@ def train(
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
         fs, hidden, base_kind, gate = (es[k] for k in ARCH_KEYS)
         mean, std = _feature_stats(train_set, kw, base_case, fs)
-        opt = cma.CMAEvolutionStrategy(
-            np.zeros(n_params(FEATURE_SETS[fs], hidden, base_kind, gate)),
-            es["sigma0"],
-            {"popsize": es["popsize"], "seed": cfg["seed"] + 1, "verbose": -9},
-        )
+        opt = optimizer(FEATURE_SETS[fs], es, cfg["seed"])
         state = dict(
             opt=opt,
             generation=0,
