@@ -2,7 +2,9 @@
 trainer scores them (:func:`flexbase.train.residual_es.score`, the default recipe's hinge and
 margins): fitness (mean score, lower is better), wins against the best qualified thesis
 competitor, mean energy ratio, the largest peak joint speed. For choosing a recipe or a seed
-on more maneuvers than the trainer's 18; the harness' test seed is refused.
+on more maneuvers than the trainer's 18; the harness' test seed is refused. ``--per-maneuver``
+adds a table per maneuver: payload, distance, T_m, the best qualified competitor and each
+policy's ratio to it (``--n-random 96 --seed 3000``: the trainer's own training maneuvers).
 
     python benchmarks/residual_validate.py RUN_OR_POLICY [...] --n-random 48 --seed 1000
 """
@@ -13,9 +15,16 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from flexbase.evaluate.study import THESIS_GAMMAS
 from flexbase.supervisors.residual import ResidualFuzzy
 from flexbase.train.config import DEFAULTS
-from flexbase.train.residual_es import _Problem, competitor_table, score, speed_limit_deg_s
+from flexbase.train.residual_es import (
+    FUZZY_CASES,
+    _Problem,
+    competitor_table,
+    score,
+    speed_limit_deg_s,
+)
 
 from flexbase_env.maneuver import EVALUATION_SEED, resolve_maneuvers
 
@@ -25,6 +34,7 @@ def main() -> None:
     ap.add_argument("policies", nargs="+", help="policy.json files or run folders (best/ first)")
     ap.add_argument("--n-random", type=int, default=48)
     ap.add_argument("--seed", type=int, default=1000)
+    ap.add_argument("--per-maneuver", action="store_true", help="also a table per maneuver")
     args = ap.parse_args()
     if args.seed == EVALUATION_SEED:
         ap.error(f"--seed: the test seed {EVALUATION_SEED} is not a validation set")
@@ -34,6 +44,9 @@ def main() -> None:
     mans = resolve_maneuvers(["T", "Y", f"random:{args.n_random}"], args.seed)
     ef_c, ok_c = competitor_table(mans, kw, limit)
     best = np.where(ok_c, ef_c, np.inf).min(axis=0)
+    who = np.where(ok_c, ef_c, np.inf).argmin(axis=0)
+    names = [f"fixed_{g:g}" for g in THESIS_GAMMAS] + list(FUZZY_CASES)
+    ratios = []
     print(f"validation: T, Y + {args.n_random} random of seed {args.seed} ({len(mans)} maneuvers)")
     print("| policy | fitness | wins | mean ratio | max peak °/s | unstable |")
     print("|---|---:|---:|---:|---:|---:|")
@@ -49,12 +62,27 @@ def main() -> None:
             pb.envs.close()
         s = score(ef, peak, bad, best, es, limit)
         ratio = ef / best
+        ratios.append(ratio)
         wins = (ratio < 1) & ~bad & (peak < limit)  # as the goal check: a qualified win
         print(
             f"| {spec} | {s.mean():.4f} | {int(wins.sum())}/{len(mans)} | "
             f"{ratio.mean():.3f} | {peak.max():.0f} | {int(bad.sum())} |",
             flush=True,
         )
+    if args.per_maneuver:
+        print(
+            "\n| maneuver | payload kg | distance m | T_m s | best competitor | its Ef_int J·s | "
+            + " | ".join(f"ratio {i + 1}" for i in range(len(ratios)))
+            + " |"
+        )
+        print("|---|---:|---:|---:|---|---:|" + "---:|" * len(ratios))
+        for j in np.argsort([m.payload_mass for m in mans], kind="stable"):
+            m = mans[j]
+            cells = [f"{r[j]:.3f}" for r in ratios]
+            print(
+                f"| {m.name} | {m.payload_mass:.1f} | {np.hypot(*m.d_m):.2f} | {m.T_m:.2f} | "
+                f"{names[who[j]]} | {best[j]:.4g} | " + " | ".join(cells) + " |"
+            )
 
 
 if __name__ == "__main__":
