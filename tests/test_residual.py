@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from flexbase.configs import CONFIG_DIR
 from flexbase.evaluate.supervisor_spec import resolve_supervisor
 from flexbase.supervisors import FuzzySupervisor
@@ -195,6 +196,20 @@ def test_training_writes_the_run_and_resume_continues_exactly(tmp_path, capsys):
     assert arch == ("stateful", 2, "mixture", "summary")
     np.testing.assert_array_equal(resumed.params, final.params)
     assert len((tmp_path / "part" / "progress.csv").read_text().splitlines()) == 4
+    # the env-step count: cumulative, the same after a resume, and in the run's meta
+    for run in ("full", "part"):
+        rows = (tmp_path / run / "progress.csv").read_text().splitlines()
+        assert rows[0].endswith(",env_steps")
+        steps = [int(r.split(",")[-1]) for r in rows[1:]]
+        # 4 candidates x 4 training maneuvers (T, Y + 2 random) of >= 250 steps each
+        assert steps[0] >= 16 * 250 and np.all(np.diff(steps) > 0)
+        assert (
+            yaml.safe_load((tmp_path / run / "config.yaml").read_text())["meta"]["env_steps"]
+            == steps[-1]
+        )
+        if run == "full":
+            want = steps
+    assert steps == want
     assert _train(tmp_path, full) == 2  # a finished run is not overwritten silently
     # a checkpoint continues only with its architecture
     other = {**TINY, "residual_es": {**TINY["residual_es"], "gate_features": "all"}}

@@ -106,8 +106,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if cfg["algo"] == "residual_es":
         print(
-            f"flexbase-train: {res['status']} after {res['num_timesteps']} generations in "
-            f"{res['wall_time_s']:.0f} s; saved {out}/policy.json, best/policy.json, config.yaml"
+            f"flexbase-train: {res['status']} after {res['num_timesteps']} generations "
+            f"({res['env_steps']} env steps) in {res['wall_time_s']:.0f} s; saved "
+            f"{out}/policy.json, best/policy.json, config.yaml"
         )
         return 0
     print(

@@ -84,23 +84,26 @@ def speed_limit_deg_s(kw: dict) -> float:
     return float(FlexBaseEnv(maneuver="T", **kw).config.joint_speed_limit_deg_s)
 
 
-def run_batch(envs: FlexBaseVectorEnv, gamma_fn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def run_batch(envs: FlexBaseVectorEnv, gamma_fn) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """One episode in every env of ``envs`` (all reset), γ = gamma_fn(obs) per step:
-    (Σ E_f dt, peak |θ̇| in °/s, unstable) per env; an ended env is no longer stepped."""
+    (Σ E_f dt, peak |θ̇| in °/s, unstable) per env and the env steps taken in all; an ended env
+    is no longer stepped."""
     n = envs.num_envs
     obs, _ = envs.reset(seed=0)
     running = np.ones(n, bool)
     ef = np.zeros(n)
     peak = np.zeros(n)
     bad = np.zeros(n, bool)
+    steps = 0
     while running.any():
+        steps += int(running.sum())
         g = np.asarray(gamma_fn(obs), np.float32).reshape(n, 1)
         obs, _r, term, trunc, info = envs._step(g, running)
         ef += np.where(running, info["base_energy"], 0.0) * envs._dt
         peak = np.maximum(peak, np.where(running, info["thetad_peak"], 0.0))
         bad |= running & term
         running &= ~(term | trunc)
-    return ef, np.rad2deg(peak), bad
+    return ef, np.rad2deg(peak), bad, steps
 
 
 def competitor_table(maneuvers: list, kw: dict, limit: float) -> tuple[np.ndarray, np.ndarray]:
@@ -124,7 +127,7 @@ def competitor_table(maneuvers: list, kw: dict, limit: float) -> tuple[np.ndarra
         return g
 
     try:
-        ef, peak, bad = run_batch(envs, gammas)
+        ef, peak, bad, _ = run_batch(envs, gammas)
     finally:
         envs.close()
     ok = ~bad & (peak < limit)
@@ -160,6 +163,7 @@ class _Problem:
             **kw,
         )
         self.pol = pol
+        self.env_steps = 0  # env steps taken by run() so far
 
     def run(self, Z: np.ndarray):
         """Z (n_cand, n_params): parameter rows → (E_f integral, peak °/s, unstable) with
@@ -171,7 +175,8 @@ class _Problem:
             phi = features(obs, state, self.pol.feature_set)
             return gamma_batch(self.pol, obs, phi, Z, rows)
 
-        ef, peak, bad = run_batch(self.envs, gammas)
+        ef, peak, bad, steps = run_batch(self.envs, gammas)
+        self.env_steps += steps
         shape = (self.n_cand, self.m)
         return ef.reshape(shape), peak.reshape(shape), bad.reshape(shape)
 
@@ -298,6 +303,8 @@ def train(
     state.setdefault("hidden", 0)
     state.setdefault("base", "case")
     state.setdefault("gate_features", "all")
+    state.setdefault("env_steps", 0)  # a checkpoint from before the count
+    prior_steps = state["env_steps"]
     for key in ARCH_KEYS:
         if state[key] != es[key]:
             raise SetupError(
@@ -314,6 +321,7 @@ def train(
     meta.update({k: state[k] for k in ARCH_KEYS}, n_params=opt.N)
     write_config(out / "config.yaml", cfg, meta)
     fields = ["generation", "best_fitness", "mean_fitness", "best_wins", "val_fitness", "val_wins"]
+    fields.append("env_steps")  # cumulative, the searches' and the validations' episodes
     csv_path = out / "progress.csv"
     if not csv_path.exists() or state["generation"] == 0:
         with open(csv_path, "w", newline="") as fh:
@@ -329,17 +337,19 @@ def train(
         opt.tell(list(Z), fit.tolist())
         j = int(np.argmin(fit))
         wins = float((s[j] < 0).mean())
-        row = [gen + 1, float(fit[j]), float(fit.mean()), wins, "", ""]
+        row = [gen + 1, float(fit[j]), float(fit.mean()), wins, "", "", 0]
         if (gen + 1) % es["eval_every"] == 0 or gen + 1 == es["generations"]:
             z = np.asarray(opt.result.xfavorite)
             ef_v, pk_v, bad_v = val_pb.run(z[None, :])
             sv = score(ef_v[0], pk_v[0], bad_v[0], state["best_val"], es, limit)
-            row[4:] = [float(sv.mean()), float((sv < 0).mean())]
+            row[4:6] = [float(sv.mean()), float((sv < 0).mean())]
             if sv.mean() < state["best_val_fitness"]:
                 state["best_val_fitness"] = float(sv.mean())
                 pol = _policy(z, state, es, {**info, "generation": gen + 1})
                 pol.save(out / "best" / "policy.json")
         state["generation"] = gen + 1
+        state["env_steps"] = prior_steps + train_pb.env_steps + val_pb.env_steps
+        row[6] = state["env_steps"]
         state["history"].append(row)
         with open(csv_path, "a", newline="") as fh:
             csv.writer(fh).writerow(row)
@@ -353,6 +363,13 @@ def train(
     z = np.asarray(opt.result.xfavorite)
     _policy(z, state, es, {**info, "generation": state["generation"]}).save(out / "policy.json")
     wall = time.perf_counter() - t0
+    steps = state["env_steps"] - prior_steps  # this segment's (a resumed run's are its own)
     meta.update(wall_time_s=round(wall, 1), generations=state["generation"])
+    meta.update(env_steps=state["env_steps"], env_steps_per_s=round(steps / wall))
     write_config(out / "config.yaml", cfg, meta)
-    return {"status": "done", "num_timesteps": state["generation"], "wall_time_s": wall}
+    return {
+        "status": "done",
+        "num_timesteps": state["generation"],
+        "env_steps": state["env_steps"],
+        "wall_time_s": wall,
+    }
