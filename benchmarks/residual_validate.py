@@ -2,9 +2,11 @@
 trainer scores them (:func:`flexbase.train.residual_es.score`, the default recipe's hinge and
 margins): fitness (mean score, lower is better), wins against the best qualified thesis
 competitor, mean energy ratio, the largest peak joint speed. For choosing a recipe or a seed
-on more maneuvers than the trainer's 18; the harness' test seed is refused. ``--per-maneuver``
-adds a table per maneuver: payload, distance, T_m, the best qualified competitor and each
-policy's ratio to it (``--n-random 96 --seed 3000``: the trainer's own training maneuvers).
+on more maneuvers than the trainer's 18; the harness' test seed is refused.
+
+``--per-maneuver`` adds a table per maneuver: payload, distance, T_m, the best qualified
+competitor, the best fixed γ's ratio to it, the spread of the energies of γ = 0.1 … 1, and each
+policy's ratio to the best (``--n-random 96 --seed 3000``: the trainer's training maneuvers).
 
     python benchmarks/residual_validate.py RUN_OR_POLICY [...] --n-random 48 --seed 1000
 """
@@ -70,18 +72,28 @@ def main() -> None:
             flush=True,
         )
     if args.per_maneuver:
+        # the fixed γ's: the best one's ratio to the best competitor, and how much the energies
+        # of γ = 0.1 ... 1 differ (max / min − 1: ~0 on a maneuver that γ hardly changes)
+        E = np.where(ok_c, ef_c, np.inf)
+        nfix = len(THESIS_GAMMAS)
+        hi = [i for i, g in enumerate(THESIS_GAMMAS) if g >= 0.1]
+        fixed_best = E[:nfix].min(axis=0) / best
+        spread = ef_c[hi].max(axis=0) / ef_c[hi].min(axis=0) - 1.0
         print(
             "\n| maneuver | payload kg | distance m | T_m s | best competitor | its Ef_int J·s | "
+            "best fixed / best | spread γ 0.1–1 | "
             + " | ".join(f"ratio {i + 1}" for i in range(len(ratios)))
             + " |"
         )
-        print("|---|---:|---:|---:|---|---:|" + "---:|" * len(ratios))
+        print("|---|---:|---:|---:|---|---:|---:|---:|" + "---:|" * len(ratios))
         for j in np.argsort([m.payload_mass for m in mans], kind="stable"):
             m = mans[j]
             cells = [f"{r[j]:.3f}" for r in ratios]
             print(
                 f"| {m.name} | {m.payload_mass:.1f} | {np.hypot(*m.d_m):.2f} | {m.T_m:.2f} | "
-                f"{names[who[j]]} | {best[j]:.4g} | " + " | ".join(cells) + " |"
+                f"{names[who[j]]} | {best[j]:.4g} | {fixed_best[j]:.3f} | {spread[j]:.4f} | "
+                + " | ".join(cells)
+                + " |"
             )
 
 

@@ -591,3 +591,23 @@ def test_packaged_guard_policy_carries_its_guard():
     sup = make_supervisor("residual_guard")
     assert isinstance(sup, ResidualFuzzy)
     assert sup.speed_guard == (0.5, 0.85) and sup.scale == 2.0 and sup.stateful
+
+
+def test_packaged_residual_rounds_load_with_their_architecture():
+    """``residual`` is round 3 (scale features, summary gate), ``residual_v2`` round 2; both
+    act from the same observations (finite γ in [γ_min, 1])."""
+    want = {
+        "residual": ("scale", "mixture", "summary", 102),
+        "residual_v2": ("stateful", "mixture", "all", 182),
+    }
+    obs = _obs(n=6)
+    for name, (fs, base, gate, n) in want.items():
+        sup = make_supervisor(name)
+        assert (sup.feature_set, sup.base_kind, sup.gate_features, sup.params.size) == (
+            fs,
+            base,
+            gate,
+            n,
+        )
+        g = sup.predict(obs, episode_start=np.ones(6, bool))[0]
+        assert np.isfinite(g).all() and (g >= sup.gamma_min * (1 - 1e-6)).all() and (g <= 1).all()

@@ -1,7 +1,9 @@
-# CMA-ES training of the residual-fuzzy supervisor (flexbase.train.residual_es): a linear
-# correction (25 stateful features) on a learned softmax choice (in log gamma) among the four
-# fuzzy cases and fixed gamma 1e-3, 1e-2; fitness = mean per-maneuver score of the energy ratio
-# to the best qualified thesis competitor (fixed gammas, fuzzy cases). 182 parameters.
+# CMA-ES training of the residual-fuzzy supervisor (flexbase.train.residual_es), round 3: a linear
+# correction on 29 features (stateful + the base's log deflection and rate, which reveal the
+# payload) on a learned softmax choice (in log gamma) among the four fuzzy cases and fixed gamma
+# 1e-3, 1e-2, the choice reading only the 11 summary features; fitness = mean per-maneuver score
+# of the energy ratio to the best qualified thesis competitor (fixed gammas, fuzzy cases).
+# 102 parameters (docs/RESIDUAL.md, "Round 3").
 algo: residual_es
 env:
   law: rw_de
@@ -11,9 +13,10 @@ env:
 residual_es:
   base_case: auto            # the fuzzy case with the best mean log energy ratio on the training set
   base: mixture              # case: that fuzzy case; mixture: a softmax choice among 4 cases + 2 fixed gammas
-  feature_set: stateful      # current + running maxima of log Ef, log |xdd_cmd|, |speed_ratio|, step index
-  hidden: 0                  # tanh units beside the linear correction (8 tried: no gain)
-  scale: 1.0                 # the correction spans 10^-1 .. 10^1 of the fuzzy gamma
+  gate_features: summary     # the mixture's gate reads the 11 summary features (all: the 29)
+  feature_set: scale         # stateful + log10 |p|, log10 |pd| of the base and their running maxima
+  hidden: 0                  # tanh units beside the linear correction (8 tried in round 2: no gain)
+  scale: 1.0                 # the correction spans 10^-1 .. 10^1 of the base gamma
   gamma_min: 1.0e-5
   n_random: 96               # training: T, Y + 96 random maneuvers of train_seed
   train_seed: 3000
