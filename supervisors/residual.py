@@ -25,9 +25,11 @@ Feature sets (:data:`FEATURE_SETS`):
 * ``scale`` (29): ``stateful`` plus log10 ‖p‖ and log10 ‖ṗ‖ of the base deflection and its rate
   (rad, rad/s; current and running maxima). E_f/Ē_f is normalised per maneuver and ẍ_cmd does
   not depend on the payload, so neither tells a 3 kg payload from a 1 t one; the base's absolute
-  response does: on the training maneuvers log max ‖ṗ‖ − log max ‖ẍ_cmd‖ over the first 0.1 s
-  predicts log payload mass with correlation 0.95. Which competitor is best depends mostly on
-  the payload (fixed γ = 1e-3 for the lightest, fuzzy case 1 for the heaviest).
+  response does: on the training maneuvers a linear fit on log max ‖ṗ‖ and log max ‖ẍ_cmd‖
+  over the first 0.1 s has correlation 0.95 with log payload mass
+  (``benchmarks/payload_observability.py``). Where round 2 loses depends on the payload: fixed
+  γ = 1e-3 is best for the lightest, a fuzzy case for many of the heaviest (docs/RESIDUAL.md,
+  "Round 3").
 
 A ``speed_guard`` (on, full) adds a causal safety layer on the robot's joint speed: with
 s = max_i |θ̇_i|/θ̇_max of the current observation and the ramp ρ = clip((s − on)/(full − on),
@@ -71,7 +73,7 @@ N_FEATURES = FEATURE_SETS["current"]
 #: the largest hidden width accepted
 MAX_HIDDEN = 64
 _LOG_FLOOR = 1e-6
-_BASE_FLOOR = 1e-10  # rad, rad/s: below every deflection of a moving payload
+_BASE_FLOOR = 1e-10  # rad, rad/s: the floor of the base's logs (p = ṗ = 0 at the reset)
 _EF, _XDD = O.GAMMA_PREV, slice(O.GAMMA_PREV + 1, O.GAMMA_PREV + 3)  # columns of the logs in φ
 
 
