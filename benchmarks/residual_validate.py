@@ -45,8 +45,8 @@ def main() -> None:
     limit = speed_limit_deg_s(kw)
     mans = resolve_maneuvers(["T", "Y", f"random:{args.n_random}"], args.seed)
     ef_c, ok_c = competitor_table(mans, kw, limit)
-    best = np.where(ok_c, ef_c, np.inf).min(axis=0)
-    who = np.where(ok_c, ef_c, np.inf).argmin(axis=0)
+    E = np.where(ok_c, ef_c, np.inf)  # the qualified competitors' energies
+    best, who = E.min(axis=0), E.argmin(axis=0)
     names = [f"fixed_{g:g}" for g in THESIS_GAMMAS] + list(FUZZY_CASES)
     ratios = []
     print(f"validation: T, Y + {args.n_random} random of seed {args.seed} ({len(mans)} maneuvers)")
@@ -74,7 +74,6 @@ def main() -> None:
     if args.per_maneuver:
         # the fixed γ's: the best one's ratio to the best competitor, and how much the energies
         # of γ = 0.1 ... 1 differ (max / min − 1: ~0 on a maneuver that γ hardly changes)
-        E = np.where(ok_c, ef_c, np.inf)
         nfix = len(THESIS_GAMMAS)
         hi = [i for i, g in enumerate(THESIS_GAMMAS) if g >= 0.1]
         fixed_best = E[:nfix].min(axis=0) / best

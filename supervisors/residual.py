@@ -83,6 +83,8 @@ BASES = ("case", "mixture")
 #: (log10 E_f/Ē_f, log10 |ẍ_cmd| and, per feature set, the running maxima, the step index, the
 #: base's log magnitudes): 3, 7 or 11 instead of 21, 25 or 29, a smaller search for CMA-ES
 GATE_FEATURES = ("all", "summary")
+#: the first summary column of φ (every feature set starts with the observation but γ_prev)
+SUMMARY_START = O.GAMMA_PREV
 #: the fixed γ among the components of the ``mixture`` base (after the four fuzzy cases)
 MIXTURE_FIXED = (1e-3, 1e-2)
 N_COMPONENTS = len(CASES) + len(MIXTURE_FIXED)
@@ -90,7 +92,7 @@ N_COMPONENTS = len(CASES) + len(MIXTURE_FIXED)
 
 def n_params(n_features: int, hidden: int, base: str = "case", gate_features: str = "all") -> int:
     """Length of the parameter vector z = (w, c, A (row-major), b, v[, B (row-major), β])."""
-    n_gate = n_features - O.GAMMA_PREV if gate_features == "summary" else n_features
+    n_gate = n_features - SUMMARY_START if gate_features == "summary" else n_features
     gate = N_COMPONENTS * (n_gate + 1) if base == "mixture" else 0
     return n_features + 1 + hidden * (n_features + 2) + gate
 
@@ -156,9 +158,8 @@ def correction(
     phi: np.ndarray, Z: np.ndarray, rows: np.ndarray, hidden: int, scale: float
 ) -> np.ndarray:
     """log10 of the factor on the fuzzy γ, s · tanh(f(φ)) in [-s, s], for standardised φ
-    (n_envs, F) and env i driven by the parameter row Z[rows[i]] (Z: (n_candidates, n_params));
-    non-finite entries of φ count as 0 (the feature mean)."""
-    phi = np.where(np.isfinite(phi), phi, 0.0)
+    (n_envs, F, finite) and env i driven by the parameter row Z[rows[i]] (Z: (n_candidates,
+    n_params))."""
     nf = phi.shape[1]
     Zr = Z[rows]
     f = np.einsum("ij,ij->i", phi, Zr[:, :nf]) + Zr[:, nf]
@@ -363,26 +364,24 @@ def gamma_batch(
     by row 0). The one formula of the supervisor and of the trainer's candidate batches."""
     rows = np.zeros(obs.shape[0], dtype=int) if rows is None else rows
     phi = (phi - pol.mean) / pol.std
+    phi = np.where(np.isfinite(phi), phi, 0.0)  # a non-finite feature counts as its mean
     nc = n_params(phi.shape[1], pol.hidden)
     corr = correction(phi, Z[:, :nc], rows, pol.hidden, pol.scale)
     if pol.base_kind == "case":
         gamma = np.clip(np.asarray(pol.base._gamma(obs)) * 10.0**corr, pol.gamma_min, 1.0)
-        return gamma if pol.speed_guard is None else _guarded(pol, gamma, obs)
-    phi = np.where(np.isfinite(phi), phi, 0.0)
-    if pol.gate_features == "summary":
-        phi = phi[:, O.GAMMA_PREV :]
-    G = Z[rows, nc:].reshape(len(rows), N_COMPONENTS, phi.shape[1] + 1)
-    logits = np.einsum("ikj,ij->ik", G[:, :, :-1], phi) + G[:, :, -1]
-    wts = np.exp(logits - logits.max(axis=1, keepdims=True))
-    g = [np.asarray(c._gamma(obs), np.float64) for c in pol.components]
-    g += [np.full(obs.shape[0], v) for v in MIXTURE_FIXED]
-    log_g = np.log10(np.maximum(np.stack(g, axis=1), pol.gamma_min))
-    base = np.einsum("ik,ik->i", wts, log_g) / wts.sum(axis=1)
-    gamma = np.clip(10.0 ** (base + corr), pol.gamma_min, 1.0)
-    return gamma if pol.speed_guard is None else _guarded(pol, gamma, obs)
-
-
-def _guarded(pol: ResidualFuzzy, gamma: np.ndarray, obs: np.ndarray) -> np.ndarray:
+    else:
+        if pol.gate_features == "summary":
+            phi = phi[:, SUMMARY_START:]
+        G = Z[rows, nc:].reshape(len(rows), N_COMPONENTS, phi.shape[1] + 1)
+        logits = np.einsum("ikj,ij->ik", G[:, :, :-1], phi) + G[:, :, -1]
+        wts = np.exp(logits - logits.max(axis=1, keepdims=True))
+        g = [np.asarray(c._gamma(obs), np.float64) for c in pol.components]
+        g += [np.full(obs.shape[0], v) for v in MIXTURE_FIXED]
+        log_g = np.log10(np.maximum(np.stack(g, axis=1), pol.gamma_min))
+        base = np.einsum("ik,ik->i", wts, log_g) / wts.sum(axis=1)
+        gamma = np.clip(10.0 ** (base + corr), pol.gamma_min, 1.0)
+    if pol.speed_guard is None:
+        return gamma
     return speed_guard(gamma, obs, *pol.speed_guard, pol.gamma_min)
 
 

@@ -208,10 +208,7 @@ def _policy(z, state, es, info, guard: bool = True) -> ResidualFuzzy:
         z,
         state["mean"],
         state["std"],
-        feature_set=state["feature_set"],
-        hidden=state["hidden"],
-        base=state["base"],
-        gate_features=state["gate_features"],
+        **{k: state[k] for k in ARCH_KEYS},
         scale=es["scale"],
         gamma_min=es["gamma_min"],
         speed_guard=es["speed_guard"] if guard else None,
@@ -280,17 +277,13 @@ def train(
             base_case = es["base_case"]
         ef_v, ok_v = competitor_table(val_set, kw, limit)
         best_val = np.where(ok_v, ef_v, np.inf).min(axis=0)
-        fs, hidden, base_kind, gate = (es[k] for k in ARCH_KEYS)
-        mean, std = _feature_stats(train_set, kw, base_case, fs)
-        opt = optimizer(FEATURE_SETS[fs], es, cfg["seed"])
+        mean, std = _feature_stats(train_set, kw, base_case, es["feature_set"])
+        opt = optimizer(FEATURE_SETS[es["feature_set"]], es, cfg["seed"])
         state = dict(
+            {k: es[k] for k in ARCH_KEYS},
             opt=opt,
             generation=0,
             base_case=base_case,
-            feature_set=fs,
-            hidden=hidden,
-            base=base_kind,
-            gate_features=gate,
             mean=mean,
             std=std,
             best=best,
